@@ -1,0 +1,33 @@
+# Two commands on a fresh machine: `make demo` and `make test`.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+OUT    ?= out/demo
+
+.PHONY: venv test lint demo bench fmus clean
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test,sweep]'
+	touch $(STAMP)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+lint: $(STAMP)
+	$(BIN)/ruff check src tests fmus
+	$(BIN)/ruff format --check src tests fmus
+
+demo: $(STAMP)
+	$(BIN)/cosim bearing static --diameter 0.070 --length 0.014 --clearance 150e-6 \
+	    --viscosity 0.02 --speed 700 --load 2047 --plot $(OUT)/bearing
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/run.py
+
+clean:
+	rm -rf build out .pytest_cache .ruff_cache

@@ -1,0 +1,22 @@
+"""Exception types.
+
+Every error a user can cause (bad parameter, bad file, a bearing driven into
+contact) derives from :class:`CosimError`; the command line prints its message
+without a traceback and exits non-zero.
+"""
+
+
+class CosimError(Exception):
+    """Base class of user-facing errors; ``str(err)`` is a complete message."""
+
+
+class InputError(CosimError, ValueError):
+    """A parameter or input value is outside its valid range."""
+
+
+class BearingContactError(CosimError):
+    """The journal reached the bearing wall (eccentricity ratio >= 1)."""
+
+
+class ConvergenceError(CosimError):
+    """An iterative solution (Newton, coupling, equilibrium) did not converge."""
