@@ -32,7 +32,8 @@ def join_negative_numbers(argv: Sequence[str]) -> list[str]:
     i = 0
     while i < len(argv):
         arg = argv[i]
-        if arg.startswith("--") and "=" not in arg and i + 1 < len(argv) and _NUMBER.match(argv[i + 1]):
+        is_option = arg.startswith("--") and "=" not in arg
+        if is_option and i + 1 < len(argv) and _NUMBER.match(argv[i + 1]):
             out.append(f"{arg}={argv[i + 1]}")
             i += 2
             continue

@@ -1,0 +1,120 @@
+"""Newmark integration against exact solutions."""
+
+import numpy as np
+import pytest
+
+from cosim.physics.newmark import CondensedNewmark, NewmarkState, integrate_linear
+
+M, K, ZETA = 2.0, 800.0, 0.05
+WN = np.sqrt(K / M)
+CD = 2 * ZETA * WN * M
+F0, OMEGA = 10.0, 13.0
+
+
+def exact_harmonic(t):
+    """x(t) of m x'' + c x' + k x = F0 sin(Ωt), x(0) = x'(0) = 0."""
+    z = F0 / (K - M * OMEGA**2 + 1j * CD * OMEGA)
+    xp = np.imag(z * np.exp(1j * OMEGA * t))
+    xp0, vp0 = np.imag(z), np.imag(1j * OMEGA * z)
+    wd = WN * np.sqrt(1 - ZETA**2)
+    a = -xp0
+    b = (ZETA * WN * a - vp0) / wd
+    return xp + np.exp(-ZETA * WN * t) * (a * np.cos(wd * t) + b * np.sin(wd * t))
+
+
+def run_sdof(dt, t_end=2.0):
+    steps = int(round(t_end / dt))
+    t, x, _ = integrate_linear(
+        np.array([[M]]),
+        np.array([[CD]]),
+        np.array([[K]]),
+        lambda t: np.array([F0 * np.sin(OMEGA * t)]),
+        np.zeros(1),
+        np.zeros(1),
+        dt,
+        steps,
+    )
+    return t, x[:, 0]
+
+
+def test_damped_harmonic_response_matches_exact_solution():
+    t, x = run_sdof(1e-4)
+    err = np.max(np.abs(x - exact_harmonic(t)))
+    assert err < 1e-5 * np.max(np.abs(x))
+
+
+def test_newmark_average_acceleration_converges_at_second_order():
+    errors = []
+    for dt in (4e-3, 2e-3, 1e-3):
+        t, x = run_sdof(dt)
+        errors.append(np.max(np.abs(x - exact_harmonic(t))))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(np.abs(orders - 2.0) < 0.15), orders
+
+
+def test_undamped_free_vibration_conserves_energy():
+    k = np.array([[K, -K], [-K, 2 * K]])
+    m = np.diag([M, 0.5 * M])
+    _, x, v = integrate_linear(
+        m,
+        np.zeros((2, 2)),
+        k,
+        lambda t: np.zeros(2),
+        np.array([1e-3, -2e-3]),
+        np.zeros(2),
+        7e-3,
+        3000,
+    )
+    energy = 0.5 * np.einsum("ij,jk,ik->i", v, m, v) + 0.5 * np.einsum("ij,jk,ik->i", x, k, x)
+    assert np.max(np.abs(energy / energy[0] - 1)) < 1e-12
+
+
+def test_condensed_newmark_with_nonlinear_interface_matches_full_newton():
+    """A 3-DOF chain with a cubic spring on the interface DOF: condensed vs a direct solve."""
+    rng = np.random.default_rng(1)
+    k = np.array([[2.0, -1, 0], [-1, 2, -1], [0, -1, 1]]) * 1e4
+    m = np.diag([1.0, 2.0, 1.5])
+    c = 1e-3 * k + 0.5 * m
+    u = np.array([[0.0], [0.0], [1.0]])
+    k3 = 1e9
+
+    def force(y, ydot, t):
+        return -k3 * y**3 - 5.0 * ydot, np.diag(-3 * k3 * y**2), -5.0 * np.eye(1)
+
+    dt = 1e-3
+    load = np.array([1.0, 0.0, 0.0])
+    nm = CondensedNewmark(
+        m, c, k, u, dt, [(load, lambda t: 100 * np.sin(30 * t))], np.array([1e-14])
+    )
+    state = nm.initial_state(0.0, rng.normal(size=3) * 1e-3, np.zeros(3), force, np.zeros(3))
+    ref = state.copy()
+    coef = nm.coef
+    for _ in range(200):
+        state, report = nm.step(state, force)
+        # Reference: Newton on the full 3-DOF Newmark equations.
+        t = ref.time + dt
+        x = ref.x.copy()
+        for _ in range(50):
+            v = coef.velocity(x, ref.x, ref.v, ref.a)
+            a = coef.acceleration(x, ref.x, ref.v, ref.a)
+            f, dfy, dfv = force(u.T @ x, u.T @ v, t)
+            r = m @ a + c @ v + k @ x - load * 100 * np.sin(30 * t) - u @ f
+            j = coef.a0 * m + coef.a1 * c + k - u @ (dfy + coef.a1 * dfv) @ u.T
+            dx = np.linalg.solve(j, -r)
+            x += dx
+            if np.max(np.abs(dx)) < 1e-16:
+                break
+        ref = NewmarkState(
+            t, x, coef.velocity(x, ref.x, ref.v, ref.a), coef.acceleration(x, ref.x, ref.v, ref.a)
+        )
+        assert report.iterations < 10
+    assert np.allclose(state.x, ref.x, rtol=0, atol=1e-12)
+    assert np.allclose(state.v, ref.v, rtol=0, atol=1e-9)
+    assert abs(state.x[2]) > 1e-5  # the cubic spring was exercised
+
+
+def test_integrate_linear_rejects_non_positive_step():
+    from cosim.errors import CosimError
+
+    with pytest.raises(CosimError):
+        integrate_linear(np.eye(1), np.eye(1), np.eye(1), lambda t: np.zeros(1), [0], [0], 0.0, 10)
