@@ -8,6 +8,7 @@ import scipy.linalg as sla
 
 from cosim.errors import InputError
 from cosim.physics.shaft import (
+    DEFAULT_ELEMENTS,
     TX,
     TY,
     TZ,
@@ -311,11 +312,12 @@ def test_simply_supported_stubby_shaft_matches_exact_timoshenko_frequencies(plan
     shear-dominated shaft (element Φ = 43 at 8 elements) frequencies converge
     as h². Measured errors: 8 elements 0.21 / 1.59 / 4.47 %, 16 elements
     0.05 / 0.40 / 1.12 %, 32 elements 0.013 / 0.099 / 0.28 %. The 0.5 %
-    target for three modes therefore needs 32 elements; 8 elements meet it
-    for the first mode only (checked below).
+    target for three modes therefore needs 32 elements, the default mesh
+    (DEFAULT_ELEMENTS); 8 elements meet it for the first mode only.
     """
     w, psi, sign = plane
-    fe, ex = _ss_plane_modes(PINION, PINION_LENGTH, 32, w, psi, sign)
+    assert DEFAULT_ELEMENTS == 32
+    fe, ex = _ss_plane_modes(PINION, PINION_LENGTH, DEFAULT_ELEMENTS, w, psi, sign)
     assert np.all(np.abs(fe / ex - 1) < 0.005)
     fe8, ex8 = _ss_plane_modes(PINION, PINION_LENGTH, 8, w, psi, sign)
     assert abs(fe8[0] / ex8[0] - 1) < 0.005

@@ -107,7 +107,8 @@ class CondensedNewmark:
 
     Args:
         mass, damping, stiffness: constant n × n matrices (kg, N·s/m, N/m and
-            their rotational counterparts).
+            their rotational counterparts), or three 1-D arrays for a
+            diagonal (modal) system, which makes a step O(n·m).
         interface: U, n × m; y = Uᵀ x are the interface coordinates.
         dt: time step (s).
         forcing: list of (vector, function of time) pairs; the external load is
@@ -135,16 +136,23 @@ class CondensedNewmark:
         c = self.coef
         self.mass, self.damping, self.stiffness = mass, damping, stiffness
         self.interface = interface
-        lu = scipy.linalg.lu_factor(stiffness + c.a0 * mass + c.a1 * damping)
-        self._solve_mass = scipy.linalg.lu_solve(lu, mass)
-        self._solve_damping = scipy.linalg.lu_solve(lu, damping)
-        self._gain = scipy.linalg.lu_solve(lu, interface)  # G = A⁻¹U
+        n = interface.shape[0]
+        self.diagonal = np.ndim(mass) == 1
+        forcing_matrix = np.column_stack([v for v, _ in forcing]) if forcing else np.zeros((n, 0))
+        if self.diagonal:
+            # Modal form: all three matrices diagonal, A⁻¹ is elementwise.
+            inv = 1.0 / (stiffness + c.a0 * mass + c.a1 * damping)
+            self._solve_mass = inv * mass
+            self._solve_damping = inv * damping
+            self._gain = inv[:, None] * interface
+            self._forcing_vectors = inv[:, None] * forcing_matrix
+        else:
+            lu = scipy.linalg.lu_factor(stiffness + c.a0 * mass + c.a1 * damping)
+            self._solve_mass = scipy.linalg.lu_solve(lu, mass)
+            self._solve_damping = scipy.linalg.lu_solve(lu, damping)
+            self._gain = scipy.linalg.lu_solve(lu, interface)  # G = A⁻¹U
+            self._forcing_vectors = scipy.linalg.lu_solve(lu, forcing_matrix)
         self._flex = interface.T @ self._gain  # H = UᵀA⁻¹U
-        self._forcing_vectors = (
-            scipy.linalg.lu_solve(lu, np.column_stack([v for v, _ in forcing]))
-            if forcing
-            else np.zeros((mass.shape[0], 0))
-        )
         self._forcing_raw = [np.asarray(v, float) for v, _ in forcing]
         self._forcing_functions = [fn for _, fn in forcing]
         self.tolerance = np.asarray(tolerance, dtype=float)
@@ -169,8 +177,12 @@ class CondensedNewmark:
         """
         y, ydot = self.interface.T @ x, self.interface.T @ v
         f, _, _ = force(y, ydot, t)
-        rhs = external + self.interface @ f - self.stiffness @ x - self.damping @ v
-        a = np.linalg.solve(self.mass, rhs)
+        if self.diagonal:
+            rhs = external + self.interface @ f - self.stiffness * x - self.damping * v
+            a = rhs / self.mass
+        else:
+            rhs = external + self.interface @ f - self.stiffness @ x - self.damping @ v
+            a = np.linalg.solve(self.mass, rhs)
         return NewmarkState(t, x.copy(), v.copy(), a)
 
     def free_response(self, state: NewmarkState) -> np.ndarray:
@@ -179,7 +191,10 @@ class CondensedNewmark:
         t = state.time + c.dt
         hist_m = c.a0 * state.x + c.a2 * state.v + c.a3 * state.a
         hist_c = c.a1 * state.x + c.a4 * state.v + c.a5 * state.a
-        x_free = self._solve_mass @ hist_m + self._solve_damping @ hist_c
+        if self.diagonal:
+            x_free = self._solve_mass * hist_m + self._solve_damping * hist_c
+        else:
+            x_free = self._solve_mass @ hist_m + self._solve_damping @ hist_c
         if self._forcing_functions:
             weights = np.array([fn(t) for fn in self._forcing_functions])
             x_free += self._forcing_vectors @ weights
@@ -204,7 +219,10 @@ class CondensedNewmark:
         y_n = self.interface.T @ state.x
         yd_n = self.interface.T @ state.v
         ya_n = self.interface.T @ state.a
-        y = y_free.copy() if y_guess is None else y_guess.copy()
+        if y_guess is None:  # constant-acceleration predictor
+            y = y_n + c.dt * yd_n + 0.5 * c.dt**2 * ya_n
+        else:
+            y = y_guess.copy()
         H = self._flex
         iteration = 0
         while True:

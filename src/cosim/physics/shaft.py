@@ -439,7 +439,15 @@ def assemble_shaft(
     return M, K
 
 
-def uniform_mesh(length: float, elements: int = 8, extra_nodes: Sequence[float] = ()) -> np.ndarray:
+# Default elements per shaft: the paper's shafts are stubby (L/d ≈ 2), so
+# shear dominates each element and the first three bending frequencies need
+# 32 elements to be within 0.5 % (8 give 0.2 / 1.6 / 4.5 %).
+DEFAULT_ELEMENTS = 32
+
+
+def uniform_mesh(
+    length: float, elements: int = DEFAULT_ELEMENTS, extra_nodes: Sequence[float] = ()
+) -> np.ndarray:
     """Node positions of a nearly uniform mesh that contains given stations.
 
     The stations (0, ``length`` and every ``extra_nodes`` entry, e.g. bearing

@@ -1,0 +1,671 @@
+"""The paper's gear–shaft–bearing system: parameters, assembly, statics, damping.
+
+Global frame: x, y transverse (y vertical up), z along both shaft axes. The
+pinion shaft axis passes through the origin, the gear shaft axis through
+(a, 0) at the nominal centre distance a. Both shafts run from z = 0 (input
+end of the pinion shaft, bearing 1; bearing 3 on the gear shaft) to z = L
+(bearings 2 and 4; the gear shaft's output end, where the load is taken).
+
+DOF numbering: pinion shaft nodes first, then gear shaft nodes; 6 DOF per node
+(ux, uy, uz, θx, θy, θz), global index 6·node + local. Translations are
+measured from the bearing centres (the nominal axes), so a bearing node's
+(ux, uy) is the journal position q of DESIGN §3.3.
+
+The bearings are *external* forces (paper eq. 11): the assembled stiffness
+holds shafts, wheels, the output load coupling and the axial stops only. The
+non-linear parts — the gear mesh and the four bearings — act through ten
+interface coordinates y = Uᵀx:
+
+    y[0] = V0·x   mesh approach along the line of action (m)
+    y[1] = V1·x   mesh approach gradient across the face width (m/m)
+    y[2 + 2b], y[3 + 2b] = (ux, uy) of bearing b's node (m), b = 0..3
+
+and the generalised interface forces f (N; N·m/m for f[1]) enter as U f.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import scipy.linalg
+
+from cosim.errors import ConvergenceError, InputError
+from cosim.physics.bearing import JournalBearing, film_force, static_equilibrium
+from cosim.physics.gear import MeshModel, SpurGearPair, ToothDeviations, mesh_vectors
+from cosim.physics.shaft import (
+    DEFAULT_ELEMENTS,
+    HollowSection,
+    assemble_shaft,
+    disk_inertias,
+    dof,
+    rigid_disk,
+    uniform_mesh,
+)
+
+N_BEARINGS = 4
+N_INTERFACE = 2 + 2 * N_BEARINGS
+GRAVITY = 9.81  # m/s²
+
+# BearingModel(b, q, qdot, t) -> (force (2,), K (2, 2), C (2, 2)); N, N/m, N·s/m.
+BearingModel = Callable[[int, np.ndarray, np.ndarray, float], tuple]
+
+
+@dataclass(frozen=True)
+class ShaftSpec:
+    """One shaft: hollow circular section, wheel and bearing stations.
+
+    Args:
+        outer_diameter, inner_diameter, length: m.
+        wheel_position: axial station of the wheel, as a fraction of length.
+        bearing_positions: stations of the two bearings, fractions of length.
+        youngs_modulus: Pa. density: kg/m³.
+    """
+
+    outer_diameter: float
+    inner_diameter: float = 0.030
+    length: float = 0.160
+    wheel_position: float = 0.5
+    bearing_positions: tuple[float, float] = (0.0, 1.0)
+    youngs_modulus: float = 2.1e11
+    density: float = 7800.0
+
+    def section(self) -> HollowSection:
+        return HollowSection(
+            self.outer_diameter, self.inner_diameter, self.youngs_modulus, self.density
+        )
+
+    @property
+    def mass(self) -> float:
+        """Shaft mass (kg)."""
+        return self.section().area * self.density * self.length
+
+
+def _paper_bearings() -> tuple[JournalBearing, ...]:
+    pinion = JournalBearing(diameter=0.070, length=0.014, clearance=150e-6, viscosity=0.02)
+    gear = JournalBearing(diameter=0.090, length=0.018, clearance=110e-6, viscosity=0.02)
+    return (pinion, pinion, gear, gear)
+
+
+@dataclass(frozen=True)
+class SystemParameters:
+    """Everything that defines a run of the paper's system (Tables 2–4, §3).
+
+    Units: SI. ``speed`` is the pinion speed (rad/s), ``torque`` the input
+    torque (N·m), ``unbalance`` the mass-centre eccentricity m_i e of paper
+    eq. (12) (m), applied at each wheel node with the shaft + wheel mass.
+    ``output_coupling_stiffness`` (N·m/rad) ties the gear shaft's output end
+    to ground torsionally: it removes the rigid-body rotation and carries no
+    static torque, because the constant load torque C·z2/z1 balances the
+    input. ``axial_stiffness`` (N/m) is an axial stop at bearings 1 and 3
+    (spur gears and the bearings carry no axial load; it only removes the
+    axial rigid-body modes).
+    """
+
+    gear: SpurGearPair = field(default_factory=SpurGearPair)
+    deviations: ToothDeviations = field(default_factory=ToothDeviations)
+    pinion_shaft: ShaftSpec = field(default_factory=lambda: ShaftSpec(outer_diameter=0.070))
+    gear_shaft: ShaftSpec = field(default_factory=lambda: ShaftSpec(outer_diameter=0.090))
+    pinion_mass: float = 2.0
+    gear_mass: float = 74.0
+    bearings: tuple[JournalBearing, ...] = field(default_factory=_paper_bearings)
+    speed: float = 700.0
+    torque: float = 200.0
+    unbalance: float = 0.5e-3
+    damping_ratio: float = 0.03
+    gravity: bool = False
+    output_coupling_stiffness: float = 1.0e4
+    axial_stiffness: float = 1.0e8
+    elements_per_shaft: int = DEFAULT_ELEMENTS
+    slices: int = 20
+    steps_per_mesh_period: int = 32
+
+    def __post_init__(self) -> None:
+        checks = [
+            ("speed", self.speed, self.speed > 0, "> 0 rad/s"),
+            ("torque", self.torque, self.torque > 0, "> 0 N·m"),
+            ("unbalance", self.unbalance, self.unbalance >= 0, ">= 0 m"),
+            ("damping_ratio", self.damping_ratio, 0 <= self.damping_ratio < 1, "in [0, 1)"),
+            ("pinion_mass", self.pinion_mass, self.pinion_mass > 0, "> 0 kg"),
+            ("gear_mass", self.gear_mass, self.gear_mass > 0, "> 0 kg"),
+            ("elements_per_shaft", self.elements_per_shaft, self.elements_per_shaft >= 2, ">= 2"),
+            ("steps_per_mesh_period", self.steps_per_mesh_period,
+             self.steps_per_mesh_period >= 2, ">= 2 (time step below the mesh period)"),
+            ("output_coupling_stiffness", self.output_coupling_stiffness,
+             self.output_coupling_stiffness > 0, "> 0 N·m/rad"),
+            ("axial_stiffness", self.axial_stiffness, self.axial_stiffness > 0, "> 0 N/m"),
+        ]  # fmt: skip
+        for name, value, ok, valid in checks:
+            if not (ok and math.isfinite(value)):
+                raise InputError(f"parameter {name} = {value!r} is out of range: must be {valid}")
+        if len(self.bearings) != N_BEARINGS:
+            raise InputError(f"bearings: need {N_BEARINGS} bearings, got {len(self.bearings)}")
+
+    @property
+    def gear_speed(self) -> float:
+        """Gear shaft speed (rad/s), negative: it turns the other way."""
+        return -self.speed * self.gear.teeth_pinion / self.gear.teeth_gear
+
+    @property
+    def mesh_period(self) -> float:
+        """Mesh period (s) at the pinion speed."""
+        return 2 * math.pi / (self.speed * self.gear.teeth_pinion)
+
+    @property
+    def time_step(self) -> float:
+        """Newmark time step (s): the mesh period / steps_per_mesh_period."""
+        return self.mesh_period / self.steps_per_mesh_period
+
+    def bearing_speed(self, b: int) -> float:
+        """Shaft speed seen by bearing b (0-based; rad/s)."""
+        return self.speed if b < 2 else self.gear_speed
+
+    def with_(self, **changes) -> SystemParameters:
+        """A copy with some parameters changed."""
+        return replace(self, **changes)
+
+
+def interface_tolerance(params: SystemParameters) -> np.ndarray:
+    """Newton tolerances on the interface coordinates (m, m/m): 1e-10·C on
+    the journals, 1e-13 m on the mesh approach (≈ 3e-8 of its static value)."""
+    tol = np.empty(N_INTERFACE)
+    tol[0] = 1e-13
+    tol[1] = 1e-13 / params.gear.face_width
+    for b in range(N_BEARINGS):
+        tol[2 + 2 * b : 4 + 2 * b] = 1e-10 * params.bearings[b].clearance
+    return tol
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Node positions and the DOF indices the rest of the code needs."""
+
+    pinion_nodes: np.ndarray  # z of the pinion shaft nodes (m)
+    gear_nodes: np.ndarray
+    pinion_wheel_node: int
+    gear_wheel_node: int
+    bearing_nodes: tuple[int, int, int, int]
+    input_node: int  # pinion shaft, z = 0
+    output_node: int  # gear shaft, z = L
+
+    @property
+    def n_dof(self) -> int:
+        return 6 * (len(self.pinion_nodes) + len(self.gear_nodes))
+
+
+def _node_index(nodes: np.ndarray, z: float) -> int:
+    i = int(np.argmin(np.abs(nodes - z)))
+    assert abs(nodes[i] - z) < 1e-9, "station not on a node"
+    return i
+
+
+def build_layout(params: SystemParameters) -> Layout:
+    """Mesh both shafts with nodes at the wheel and bearing stations."""
+    nodes = []
+    stations = []
+    for spec in (params.pinion_shaft, params.gear_shaft):
+        wheel = spec.wheel_position * spec.length
+        bearings = [p * spec.length for p in spec.bearing_positions]
+        z = uniform_mesh(spec.length, params.elements_per_shaft, [wheel, *bearings])
+        nodes.append(z)
+        stations.append((wheel, bearings))
+    n1 = len(nodes[0])
+    (w1, (b1, b2)), (w2, (b3, b4)) = stations
+    return Layout(
+        pinion_nodes=nodes[0],
+        gear_nodes=nodes[1],
+        pinion_wheel_node=_node_index(nodes[0], w1),
+        gear_wheel_node=n1 + _node_index(nodes[1], w2),
+        bearing_nodes=(
+            _node_index(nodes[0], b1),
+            _node_index(nodes[0], b2),
+            n1 + _node_index(nodes[1], b3),
+            n1 + _node_index(nodes[1], b4),
+        ),
+        input_node=0,
+        output_node=n1 + len(nodes[1]) - 1,
+    )
+
+
+def assemble_structure(params: SystemParameters, layout: Layout) -> tuple[np.ndarray, np.ndarray]:
+    """Mass and stiffness (kg…, N/m…) of shafts, wheels, output coupling and axial stops."""
+    n = layout.n_dof
+    mass, stiff = np.zeros((n, n)), np.zeros((n, n))
+    offset = 0
+    g = params.gear
+    wheels = (
+        (params.pinion_shaft, layout.pinion_nodes, params.pinion_mass,
+         g.reference_radius_pinion, g.face_width_pinion, layout.pinion_wheel_node),
+        (params.gear_shaft, layout.gear_nodes, params.gear_mass,
+         g.reference_radius_gear, g.face_width_gear, layout.gear_wheel_node),
+    )  # fmt: skip
+    for spec, nodes, wheel_mass, radius, width, wheel_node in wheels:
+        m_s, k_s = assemble_shaft(nodes, spec.section())
+        sl = slice(offset, offset + m_s.shape[0])
+        mass[sl, sl] += m_s
+        stiff[sl, sl] += k_s
+        polar, diametral = disk_inertias(wheel_mass, radius, spec.outer_diameter / 2, width)
+        w = slice(6 * wheel_node, 6 * wheel_node + 6)
+        mass[w, w] += rigid_disk(wheel_mass, polar, diametral)
+        offset += m_s.shape[0]
+    out = dof(layout.output_node, 5)
+    stiff[out, out] += params.output_coupling_stiffness
+    for b in (0, 2):
+        axial = dof(layout.bearing_nodes[b], 2)
+        stiff[axial, axial] += params.axial_stiffness
+    return mass, stiff
+
+
+def bearing_loads(params: SystemParameters, pair: SpurGearPair, chi: float) -> np.ndarray:
+    """Static loads on the four journals (N, shape (4, 2)), by the lever rule.
+
+    Each shaft rests on two bearings, so the reactions are statically
+    determinate: the mesh force C/r_b1 along the line of action (and, with
+    gravity, the weights) is shared by the lever rule. The load *on the
+    journal* is the force the shaft exerts on the bearing.
+    """
+    _, v0_unit = _line_of_action(pair, chi)
+    mesh = params.torque / pair.base_radius_pinion
+    loads = np.zeros((N_BEARINGS, 2))
+    shafts = (
+        (params.pinion_shaft, -mesh * v0_unit, params.pinion_mass, (0, 1)),
+        (params.gear_shaft, mesh * v0_unit, params.gear_mass, (2, 3)),
+    )
+    for spec, wheel_force, wheel_mass, (ba, bb) in shafts:
+        za, zb = (p * spec.length for p in spec.bearing_positions)
+        forces = [(spec.wheel_position * spec.length, wheel_force)]
+        if params.gravity:
+            forces.append((spec.wheel_position * spec.length, np.array([0, -GRAVITY * wheel_mass])))
+            forces.append((spec.length / 2, np.array([0, -GRAVITY * spec.mass])))
+        for z, force in forces:
+            loads[ba] += force * (zb - z) / (zb - za)
+            loads[bb] += force * (z - za) / (zb - za)
+    return loads
+
+
+def _line_of_action(pair: SpurGearPair, chi: float) -> tuple[float, np.ndarray]:
+    """(α_w, n): the operating pressure angle and the unit line-of-action vector (x, y)."""
+    aw = pair.operating_pressure_angle
+    n = np.array([math.sin(aw), math.cos(aw)])
+    rot = np.array([[math.cos(chi), -math.sin(chi)], [math.sin(chi), math.cos(chi)]])
+    return aw, rot @ n
+
+
+@dataclass(frozen=True)
+class ModalForm:
+    """Diagonal modal form of the structure (see :meth:`GearShaftModel.modal_form`).
+
+    Attributes:
+        shapes: Φ, mass-normalised mode shapes (n × n).
+        stiffness: ω² (rad²/s²); damping: 2ζω (1/s); unit modal masses.
+        interface: ΦᵀU (n × 10).
+        interface_stiffness: L (10 × 10) to add back to the interface force.
+    """
+
+    shapes: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
+    interface: np.ndarray
+    interface_stiffness: np.ndarray
+
+    def to_modal(self, mass: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """η = Φᵀ M x."""
+        return self.shapes.T @ (mass @ x)
+
+    def shifted(self, force):
+        """Interface force f + L y (and tangent df/dy + L) for the modal equations."""
+        lin = self.interface_stiffness
+
+        def shifted_force(y, ydot, t):
+            f, dfdy, dfdv = force(y, ydot, t)
+            return f + lin @ y, dfdy + lin, dfdv
+
+        return shifted_force
+
+
+@dataclass
+class StaticState:
+    """Static equilibrium of the whole system (paper §1-2-1).
+
+    Attributes:
+        pair: the gear pair at the operating centre distance.
+        centre_line_angle: angle of the operating line of centres (rad).
+        x: static DOF vector (m, rad).
+        loads: static journal loads (N, (4, 2)); bearing_static: the bearing
+            equilibria (eps, attitude angle, position, K, C) for those loads.
+        mesh_offset: V0·x of the rigid operating placement (m); the mesh
+            approach is y[0] − mesh_offset.
+    """
+
+    pair: SpurGearPair
+    centre_line_angle: float
+    x: np.ndarray
+    loads: np.ndarray
+    bearing_static: list
+    mesh_offset: float
+
+
+class _CondensedStatics:
+    """Static solves K x = F + U f(y) condensed onto the interface.
+
+    With K_lin = K + U L Uᵀ factored once: x = K_lin⁻¹F + K_lin⁻¹U (f + L y),
+    so Newton runs on the ten interface coordinates only.
+    """
+
+    def __init__(
+        self,
+        k_lin: np.ndarray,
+        u: np.ndarray,
+        lin: np.ndarray,
+        forcing: np.ndarray,
+        tolerance: np.ndarray,
+    ):
+        self.tolerance = tolerance
+        sol = scipy.linalg.lu_solve(scipy.linalg.lu_factor(k_lin), np.column_stack([forcing, u]))
+        self.x_load, self.gain = sol[:, 0], sol[:, 1:]
+        self.y_load = u.T @ self.x_load
+        self.flex = u.T @ self.gain
+        self.lin = lin
+
+    def solve(self, force, t: float, y: np.ndarray) -> np.ndarray:
+        """The static DOF vector x (m, rad) for the interface force callback ``force``."""
+        zero = np.zeros(N_INTERFACE)
+        eye = np.eye(N_INTERFACE)
+        for _ in range(50):
+            f, dfdy, _ = force(y, zero, t)
+            residual = y - self.y_load - self.flex @ (f + self.lin @ y)
+            dy = np.linalg.solve(eye - self.flex @ (dfdy + self.lin), -residual)
+            y = y + dy
+            if np.all(np.abs(dy) <= self.tolerance):
+                f, _, _ = force(y, zero, t)
+                return self.x_load + self.gain @ (f + self.lin @ y)
+        raise ConvergenceError(f"static equilibrium of the structure did not converge (t = {t} s)")
+
+
+class GearShaftModel:
+    """The assembled system, ready for static, modal and time-domain analysis.
+
+    Build it with :meth:`from_parameters`; the static state, the operating
+    geometry, the modal damping and the interface vectors are then fixed.
+    """
+
+    def __init__(self, params: SystemParameters) -> None:
+        self.params = params
+        self.layout = build_layout(params)
+        self.mass, self.stiffness = assemble_structure(params, self.layout)
+        n = self.layout.n_dof
+        self.bearing_dofs = np.array(
+            [[dof(node, 0), dof(node, 1)] for node in self.layout.bearing_nodes]
+        )
+        self._forcing_static = np.zeros(n)
+        self._forcing_static[dof(self.layout.input_node, 5)] = params.torque
+        if params.gravity:
+            gy = np.zeros(n)
+            gy[1::6] = 1.0
+            self._forcing_static += -GRAVITY * (self.mass @ gy)
+        self.static = self._solve_operating_geometry()
+        self.mesh = MeshModel(self.static.pair, params.deviations, slices=params.slices)
+        self.interface = self._interface_matrix(self.static.pair, self.static.centre_line_angle)
+        self.damping, self.natural_frequencies, self.modes = self._modal_damping()
+
+    # -- assembly pieces -------------------------------------------------------
+
+    def _interface_matrix(self, pair: SpurGearPair, chi: float) -> np.ndarray:
+        n = self.layout.n_dof
+        u = np.zeros((n, N_INTERFACE))
+        v0, v1 = mesh_vectors(pair, chi)
+        p, g = self.layout.pinion_wheel_node, self.layout.gear_wheel_node
+        for col, vec in ((0, v0), (1, v1)):
+            u[6 * p : 6 * p + 6, col] = vec[:6]
+            u[6 * g : 6 * g + 6, col] = vec[6:]
+        for b in range(N_BEARINGS):
+            u[self.bearing_dofs[b, 0], 2 + 2 * b] = 1.0
+            u[self.bearing_dofs[b, 1], 3 + 2 * b] = 1.0
+        return u
+
+    def static_forcing(self, pair: SpurGearPair) -> np.ndarray:
+        """Constant external loads (N, N·m): input torque, balancing load torque, gravity."""
+        f = self._forcing_static.copy()
+        f[dof(self.layout.output_node, 5)] = (
+            self.params.torque * pair.base_radius_gear / pair.base_radius_pinion
+        )
+        return f
+
+    def unbalance_forcing(self) -> list[tuple[np.ndarray, Callable[[float], float]]]:
+        """Rotating unbalance forces M·e·Ω² (paper eq. 12) at the wheel nodes."""
+        p = self.params
+        terms = []
+        for node, spec, wheel_mass, speed in (
+            (self.layout.pinion_wheel_node, p.pinion_shaft, p.pinion_mass, p.speed),
+            (self.layout.gear_wheel_node, p.gear_shaft, p.gear_mass, p.gear_speed),
+        ):
+            amplitude = (spec.mass + wheel_mass) * p.unbalance * speed**2
+            ex, ey = np.zeros(self.layout.n_dof), np.zeros(self.layout.n_dof)
+            ex[dof(node, 0)] = amplitude
+            ey[dof(node, 1)] = amplitude
+            terms.append((ex, lambda t, w=speed: math.cos(w * t)))
+            terms.append((ey, lambda t, w=speed: math.sin(w * t)))
+        return terms
+
+    # -- statics ---------------------------------------------------------------
+
+    def _solve_operating_geometry(self) -> StaticState:
+        """Iterate: bearing static positions → operating centre distance → mesh geometry."""
+        p = self.params
+        pair = p.gear
+        a_nominal = pair.centre_distance
+        chi = 0.0
+        x = np.zeros(self.layout.n_dof)
+        offset = 0.0
+        for _ in range(20):
+            loads = bearing_loads(p, pair, chi)
+            statics = [
+                static_equilibrium(p.bearings[b], loads[b], p.bearing_speed(b))
+                for b in range(N_BEARINGS)
+            ]
+            u = self._interface_matrix(pair, chi)
+            mesh = MeshModel(pair, p.deviations, slices=p.slices)
+            solver = self._static_solver(u, mesh, statics, self.static_forcing(pair))
+            x = self._static_solve(solver, mesh, offset, 0.0, statics, self.nonlinear_bearings)
+            pw, gw = self.layout.pinion_wheel_node, self.layout.gear_wheel_node
+            o1 = x[[dof(pw, 0), dof(pw, 1)]]
+            o2 = np.array([a_nominal, 0.0]) + x[[dof(gw, 0), dof(gw, 1)]]
+            d = o2 - o1
+            a_new, chi_new = float(np.hypot(*d)), float(math.atan2(d[1], d[0]))
+            x_ref = np.zeros(self.layout.n_dof)
+            x_ref[[dof(pw, 0), dof(pw, 1)]] = o1
+            x_ref[[dof(gw, 0), dof(gw, 1)]] = x[[dof(gw, 0), dof(gw, 1)]]
+            done = abs(a_new - pair.centre_distance) < 1e-12 and abs(chi_new - chi) < 1e-12
+            pair = pair.with_centre_distance(a_new)
+            chi = chi_new
+            offset = float(mesh_vectors(pair, chi)[0] @ self._wheel_vector(x_ref))
+            if done:
+                break
+        else:  # pragma: no cover - the geometry converges in a few passes
+            raise ConvergenceError("operating centre distance did not converge")
+        return StaticState(pair, chi, x, loads, statics, offset)
+
+    def _wheel_vector(self, x: np.ndarray) -> np.ndarray:
+        pw, gw = self.layout.pinion_wheel_node, self.layout.gear_wheel_node
+        return np.concatenate([x[6 * pw : 6 * pw + 6], x[6 * gw : 6 * gw + 6]])
+
+    def nonlinear_bearings(self, b: int, q: np.ndarray, qdot: np.ndarray, t: float):
+        """Bearing model: the short-bearing film force (N) and its tangents."""
+        p = self.params
+        s = film_force(p.bearings[b], q[0], q[1], qdot[0], qdot[1], p.bearing_speed(b))
+        return (
+            np.array([s.fx, s.fy]),
+            np.array([[s.kxx, s.kxy], [s.kyx, s.kyy]]),
+            np.array([[s.cxx, s.cxy], [s.cyx, s.cyy]]),
+        )
+
+    def linear_bearings(self, b: int, q: np.ndarray, qdot: np.ndarray, t: float):
+        """Bearing model: 8 constant coefficients about the static equilibrium."""
+        s = self.static.bearing_static[b]
+        q0 = np.array([s.x0, s.y0])
+        k, c = np.asarray(s.K), np.asarray(s.C)
+        return -self.static.loads[b] - k @ (q - q0) - c @ qdot, k, c
+
+    def interface_forces(self, mesh: MeshModel, mesh_offset: float, bearings: BearingModel):
+        """The interface force callback f(y, ẏ, t) for :class:`CondensedNewmark`.
+
+        Mesh contact points are located from rigid-body kinematics (pinion
+        angle = speed·t) once per time instant and reused across iterations.
+        The returned callable also records the last total mesh force (N) in
+        its ``last`` dict.
+        """
+        speed = self.params.speed
+        cache: dict = {"t": None, "points": None}
+        last: dict = {}
+
+        def force(y: np.ndarray, ydot: np.ndarray, t: float):
+            if cache["t"] != t:
+                cache["t"], cache["points"] = t, mesh.contact_points(speed * t)
+            f = np.zeros(N_INTERFACE)
+            dfdy = np.zeros((N_INTERFACE, N_INTERFACE))
+            dfdv = np.zeros((N_INTERFACE, N_INTERFACE))
+            m = mesh.forces(cache["points"], y[0] - mesh_offset, y[1])
+            f[0], f[1] = m.q0_force, m.q1_force
+            dfdy[:2, :2] = -m.tangent
+            last["mesh_force"] = m.normal_force
+            for b in range(N_BEARINGS):
+                i = 2 + 2 * b
+                fb, kb, cb = bearings(b, y[i : i + 2], ydot[i : i + 2], t)
+                f[i : i + 2] = fb
+                dfdy[i : i + 2, i : i + 2] = -kb
+                dfdv[i : i + 2, i : i + 2] = -cb
+            return f, dfdy, dfdv
+
+        force.last = last  # type: ignore[attr-defined]
+        return force
+
+    def _static_solver(self, u, mesh, statics, forcing) -> _CondensedStatics:
+        lin = self.linear_interface_stiffness(mesh, statics)
+        tol = interface_tolerance(self.params)
+        return _CondensedStatics(self.stiffness + u @ lin @ u.T, u, lin, forcing, tol)
+
+    def _static_solve(
+        self, solver, mesh, mesh_offset, t, statics, bearings, y_start=None
+    ) -> np.ndarray:
+        """Static equilibrium K x = F + U f(Uᵀx, 0, t), solved on the interface.
+
+        Newton on the ten interface coordinates, started from the bearing
+        static positions and the mean mesh approach (or ``y_start``).
+        """
+        if y_start is None:
+            p = self.params
+            y_start = np.zeros(N_INTERFACE)
+            approach = p.torque / p.gear.base_radius_pinion / p.gear.mean_mesh_stiffness
+            y_start[0] = mesh_offset + approach
+            for b, st in enumerate(statics):
+                y_start[2 + 2 * b : 4 + 2 * b] = (st.x0, st.y0)
+        force = self.interface_forces(mesh, mesh_offset, bearings)
+        return solver.solve(force, t, y_start)
+
+    def quasi_static(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Quasi-static mesh force (N) and transmission error (m) at the given instants.
+
+        Same model, no inertia: static equilibrium at each rigid-body pinion
+        angle (used for the dynamic tooth load factor R).
+        """
+        st = self.static
+        force = self.interface_forces(self.mesh, st.mesh_offset, self.nonlinear_bearings)
+        solver = self._static_solver(
+            self.interface, self.mesh, st.bearing_static, self.static_forcing(st.pair)
+        )
+        out_f, out_te = np.zeros(len(times)), np.zeros(len(times))
+        y = self.interface.T @ st.x
+        for i, t in enumerate(times):
+            x = self._static_solve(
+                solver, self.mesh, st.mesh_offset, float(t), st.bearing_static,
+                self.nonlinear_bearings, y,
+            )  # fmt: skip
+            y = self.interface.T @ x
+            force(y, np.zeros(N_INTERFACE), float(t))
+            out_f[i] = force.last["mesh_force"]
+            out_te[i] = y[0] - st.mesh_offset
+        return out_f, out_te
+
+    # -- modal damping ---------------------------------------------------------
+
+    def linear_interface_stiffness(self, mesh=None, statics=None) -> np.ndarray:
+        """L (10 × 10): mean mesh stiffness and symmetric static bearing stiffness
+        on the interface coordinates (N/m…), so that K_lin = K + U L Uᵀ.
+
+        Args:
+            mesh, statics: the mesh model and bearing equilibria (default: the model's).
+        """
+        mesh = self.mesh if mesh is None else mesh
+        statics = self.static.bearing_static if statics is None else statics
+        period = 2 * math.pi / self.params.gear.teeth_pinion
+        s_mean = np.zeros((2, 2))
+        angles = np.linspace(0, period, self.params.steps_per_mesh_period, endpoint=False)
+        for ang in angles:
+            pts = mesh.contact_points(ang)
+            w, z = pts.w, pts.z
+            s_mean += np.array([[w.sum(), (w * z).sum()], [(w * z).sum(), (w * z * z).sum()]])
+        lin = np.zeros((N_INTERFACE, N_INTERFACE))
+        lin[:2, :2] = s_mean / len(angles)
+        for b, st in enumerate(statics):
+            kb = np.asarray(st.K)
+            lin[2 + 2 * b : 4 + 2 * b, 2 + 2 * b : 4 + 2 * b] = 0.5 * (kb + kb.T)
+        return lin
+
+    def linearised_stiffness(self) -> np.ndarray:
+        """K_lin = K + U L Uᵀ: the structure on its linearised bearings and mean mesh (N/m…)."""
+        return (
+            self.stiffness + self.interface @ self.linear_interface_stiffness() @ self.interface.T
+        )
+
+    def _modal_damping(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """C = M Φ diag(2ζω) Φᵀ M on the modes of the linearised system (N·s/m…).
+
+        Returns (C, natural frequencies in Hz, mass-normalised mode shapes Φ).
+        """
+        omega2, phi = scipy.linalg.eigh(self.linearised_stiffness(), self.mass)
+        if omega2[0] <= 0:
+            raise InputError(
+                "the linearised structure has a zero or negative eigenvalue "
+                f"({omega2[0]:.3g} rad²/s²): check the supports and the coupling stiffness"
+            )
+        omega = np.sqrt(omega2)
+        mphi = self.mass @ phi
+        damping = mphi @ np.diag(2 * self.params.damping_ratio * omega) @ mphi.T
+        return damping, omega / (2 * math.pi), phi
+
+    def modal_form(self) -> ModalForm:
+        """The equations of motion in the modal coordinates η (x = Φ η).
+
+        ΦᵀMΦ = I, ΦᵀCΦ = diag(2ζω), ΦᵀK_linΦ = diag(ω²): the linear part is
+        diagonal and the interface stays low-rank, so a Newmark step costs
+        O(n·m). The linearised interface stiffness L that K_lin contains is
+        given back through the interface force (f + L y). With every mode kept
+        this is an exact change of coordinates of the physical equations.
+        """
+        omega = 2 * math.pi * self.natural_frequencies
+        return ModalForm(
+            shapes=self.modes,
+            stiffness=omega**2,
+            damping=2 * self.params.damping_ratio * omega,
+            interface=self.modes.T @ self.interface,
+            interface_stiffness=self.linear_interface_stiffness(),
+        )
+
+    # -- facts -----------------------------------------------------------------
+
+    def mode_type(self, k: int) -> str:
+        """A one-word label of mode k: bending, torsion, axial, or a mix."""
+        shape = self.modes[:, k]
+        energy = np.zeros(6)
+        for local in range(6):
+            idx = np.arange(local, self.layout.n_dof, 6)
+            energy[local] = shape[idx] @ (
+                self.linearised_stiffness()[np.ix_(idx, idx)] @ shape[idx]
+            )
+        energy = np.abs(energy)
+        lateral = energy[[0, 1, 3, 4]].sum()
+        torsion, axial = energy[5], energy[2]
+        kind = max((lateral, "lateral"), (torsion, "torsional"), (axial, "axial"))[1]
+        return kind

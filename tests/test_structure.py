@@ -1,0 +1,137 @@
+"""The assembled system: statics, operating geometry, modal damping, forcing."""
+
+import math
+
+import numpy as np
+import pytest
+
+from cosim.physics.bearing import film_force, static_equilibrium
+from cosim.physics.newmark import CondensedNewmark
+from cosim.physics.shaft import dof
+from cosim.physics.structure import GearShaftModel, SystemParameters, interface_tolerance
+
+
+@pytest.fixture(scope="module")
+def model():
+    return GearShaftModel(SystemParameters())
+
+
+def test_static_bearing_reactions_balance_the_mesh_force(model):
+    """Film forces at the static journal positions sum, per shaft, to C / r_b1
+    along the line of action."""
+    p, st = model.params, model.static
+    mesh_force = p.torque / st.pair.base_radius_pinion
+    aw, chi = st.pair.operating_pressure_angle, st.centre_line_angle
+    n = np.array([math.sin(aw + 0.0) * math.cos(chi) - math.cos(aw) * math.sin(chi),
+                  math.sin(aw) * math.sin(chi) + math.cos(aw) * math.cos(chi)])  # fmt: skip
+    y = model.interface.T @ st.x
+    films = []
+    for b in range(4):
+        q = y[2 + 2 * b : 4 + 2 * b]
+        s = film_force(p.bearings[b], q[0], q[1], 0.0, 0.0, p.bearing_speed(b))
+        films.append(np.array([s.fx, s.fy]))
+    pinion_side = films[0] + films[1]
+    gear_side = films[2] + films[3]
+    # The pinion is pushed along -n by the gear: its bearings push back along +n.
+    assert np.allclose(pinion_side, mesh_force * n, rtol=0, atol=1e-6 * mesh_force)
+    assert np.allclose(gear_side, -mesh_force * n, rtol=0, atol=1e-6 * mesh_force)
+
+
+def test_static_eccentricities_equal_the_bearing_calculator(model):
+    """Wheels at mid-span: each journal carries half the mesh force; ε from static_equilibrium."""
+    p, st = model.params, model.static
+    half = 0.5 * p.torque / st.pair.base_radius_pinion
+    y = model.interface.T @ st.x
+    for b in range(4):
+        ref = static_equilibrium(p.bearings[b], st.loads[b], p.bearing_speed(b))
+        assert np.hypot(*st.loads[b]) == pytest.approx(half, rel=1e-12)
+        eps = np.hypot(*y[2 + 2 * b : 4 + 2 * b]) / p.bearings[b].clearance
+        assert eps == pytest.approx(ref.eps, rel=1e-8)
+    # DESIGN §5: with 0.02 Pa·s the paper's bearings run near ε = 0.92.
+    assert 0.90 < st.bearing_static[0].eps < 0.94
+    assert 0.90 < st.bearing_static[2].eps < 0.94
+
+
+def test_static_mesh_force_equals_input_torque_over_base_radius(model):
+    forces, te = model.quasi_static(np.arange(32) * model.params.time_step)
+    expected = model.params.torque / model.static.pair.base_radius_pinion
+    assert np.allclose(forces, expected, rtol=1e-9)
+    # Single contact is softer than double contact: TE varies over the mesh period.
+    assert te.max() - te.min() > 0.3 * te.mean()
+
+
+def test_operating_centre_distance_follows_the_static_shaft_positions(model):
+    st = model.static
+    p, g = model.layout.pinion_wheel_node, model.layout.gear_wheel_node
+    o1 = st.x[[dof(p, 0), dof(p, 1)]]
+    o2 = np.array([model.params.gear.centre_distance, 0.0]) + st.x[[dof(g, 0), dof(g, 1)]]
+    assert st.pair.centre_distance == pytest.approx(np.hypot(*(o2 - o1)), abs=1e-11)
+    # The journals sit ~0.14 mm low (pinion) and ~0.1 mm high (gear): a shifts by tens of µm.
+    assert 1e-6 < abs(st.pair.centre_distance - model.params.gear.centre_distance) < 3e-4
+
+
+def test_modal_damping_gives_three_percent_on_every_mode(model):
+    phi = model.modes
+    modal_c = phi.T @ model.damping @ phi
+    omega = 2 * np.pi * model.natural_frequencies
+    assert np.allclose(np.diag(modal_c), 2 * 0.03 * omega, rtol=1e-8)
+    off = modal_c - np.diag(np.diag(modal_c))
+    assert np.max(np.abs(off)) < 1e-8 * np.max(np.abs(np.diag(modal_c)))
+    assert np.allclose(phi.T @ model.mass @ phi, np.eye(len(omega)), atol=1e-9)
+
+
+def test_output_coupling_mode_is_the_lowest_and_torsional(model):
+    """The soft load coupling (1e4 N·m/rad) against the whole train's inertia."""
+    p = model.params
+    ratio = p.gear.teeth_gear / p.gear.teeth_pinion
+    inertia = 0.0  # train inertia reflected to the gear shaft, rigid teeth
+    lay = model.layout
+    for node in range(len(lay.pinion_nodes)):
+        inertia += model.mass[dof(node, 5), dof(node, 5)] * ratio**2
+    for node in range(len(lay.pinion_nodes), len(lay.pinion_nodes) + len(lay.gear_nodes)):
+        inertia += model.mass[dof(node, 5), dof(node, 5)]
+    expected = math.sqrt(p.output_coupling_stiffness / inertia) / (2 * math.pi)
+    assert model.natural_frequencies[0] == pytest.approx(expected, rel=0.05)
+    assert model.mode_type(0) == "torsional"
+
+
+def test_unbalance_forcing_is_shaft_plus_wheel_mass_times_e_omega_squared(model):
+    p = model.params
+    shaft_mass = 7800 * math.pi / 4 * (0.070**2 - 0.030**2) * 0.160
+    expected = (shaft_mass + 2.0) * 0.5e-3 * 700.0**2
+    terms = model.unbalance_forcing()
+    vec, fn = terms[0]
+    assert np.max(np.abs(vec)) == pytest.approx(expected, rel=1e-12)
+    # The gear shaft turns the other way: its unbalance force rotates clockwise.
+    _, gsin = terms[3]
+    t = 1e-3
+    assert gsin(t) == pytest.approx(math.sin(p.gear_speed * t))
+    assert p.gear_speed < 0
+
+
+def test_modal_coordinates_reproduce_the_physical_newmark_integration():
+    """The diagonal modal form is an exact change of coordinates."""
+    params = SystemParameters(elements_per_shaft=4)
+    m = GearShaftModel(params)
+    force = m.interface_forces(m.mesh, m.static.mesh_offset, m.nonlinear_bearings)
+    tol = interface_tolerance(params) * 1e-2
+    forcing = [(m.static_forcing(m.static.pair), lambda t: 1.0), *m.unbalance_forcing()]
+    phys = CondensedNewmark(
+        m.mass, m.damping, m.stiffness, m.interface, params.time_step, forcing, tol
+    )
+    modal = m.modal_form()
+    red = CondensedNewmark(
+        np.ones_like(modal.stiffness), modal.damping, modal.stiffness, modal.interface,
+        params.time_step, [(modal.shapes.T @ v, fn) for v, fn in forcing], tol,
+    )  # fmt: skip
+    mforce = modal.shifted(force)
+    x0 = m.static.x
+    s1 = phys.initial_state(0.0, x0, 0 * x0, force, phys.external_force(0.0))
+    eta = modal.to_modal(m.mass, x0)
+    s2 = red.initial_state(0.0, eta, 0 * eta, mforce, red.external_force(0.0))
+    for _ in range(64):
+        s1, r1 = phys.step(s1, force)
+        s2, r2 = red.step(s2, mforce)
+    assert np.allclose(r1.y[2:], r2.y[2:], rtol=0, atol=1e-8 * 110e-6)
+    assert np.allclose(modal.shapes @ s2.x, s1.x, rtol=0, atol=1e-9 * np.max(np.abs(s1.x)))
+    assert np.max(np.abs(r1.y[2:] - (m.interface.T @ x0)[2:])) > 1e-7  # it moved
