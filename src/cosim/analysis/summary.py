@@ -1,0 +1,112 @@
+"""Per-step recording of a run and its summary figures (DESIGN §6).
+
+The recorder streams every accepted step to ``results.csv`` and keeps only
+what the summary needs (running maxima and a one-revolution ring buffer), so
+memory does not grow with the run length.
+
+Summary definitions:
+- ``dynamic_factor`` R: max mesh force over the second half of the run (after
+  the start-up transient) / max quasi-static mesh force over a mesh period.
+- ``bearing_force_p2p`` and ``bearing_force_max``: peak-to-peak and maximum of
+  the film force norm |F_b| (N) over the last pinion revolution.
+- ``eps_max``: the largest eccentricity ratio reached in each bearing.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cosim.io.results import ResultsWriter, result_columns, write_json_atomic
+
+N_BEARINGS = 4
+
+
+class RunRecorder:
+    """Collects the steps of one run.
+
+    Args:
+        out_dir: output folder (created).
+        steps: number of time steps planned.
+        steps_per_revolution: steps in one pinion revolution (ring buffer size).
+        clearances: radial clearance of each bearing (m), for ε.
+        static_mesh_force_max: max quasi-static mesh force (N), for R.
+    """
+
+    def __init__(
+        self,
+        out_dir: Path,
+        steps: int,
+        steps_per_revolution: int,
+        clearances: np.ndarray,
+        static_mesh_force_max: float,
+    ) -> None:
+        self.out_dir = Path(out_dir)
+        self.writer = ResultsWriter(self.out_dir / "results.csv", result_columns())
+        self.steps = steps
+        self.window = max(1, min(steps, steps_per_revolution))
+        self.clearances = np.asarray(clearances, dtype=float)
+        self.static_mesh_force_max = float(static_mesh_force_max)
+        self._ring = np.zeros((self.window, N_BEARINGS))
+        self._count = 0
+        self.eps_max = np.zeros(N_BEARINGS)
+        self.mesh_force_max = 0.0
+        self.iterations_sum = 0
+        self.iterations_max = 0
+        self._start = time.perf_counter()
+
+    def record(
+        self,
+        t: float,
+        q: np.ndarray,
+        qdot: np.ndarray,
+        force: np.ndarray,
+        mesh_force: float,
+        transmission_error: float,
+        iterations: int,
+    ) -> None:
+        """One accepted step: journal positions q (m), velocities (m/s) and
+        film forces (N), each shape (4, 2); mesh force (N); TE (m)."""
+        q, qdot, force = (np.reshape(a, (N_BEARINGS, 2)) for a in (q, qdot, force))
+        row = np.empty(1 + 6 * N_BEARINGS + 2)
+        row[0] = t
+        block = np.hstack([q, qdot, force])  # (4, 6): x y vx vy Fx Fy
+        row[1 : 1 + 6 * N_BEARINGS] = block.ravel()
+        row[-2], row[-1] = mesh_force, transmission_error
+        self.writer.append(row)
+        self._ring[self._count % self.window] = np.hypot(force[:, 0], force[:, 1])
+        self._count += 1
+        self.eps_max = np.maximum(self.eps_max, np.hypot(q[:, 0], q[:, 1]) / self.clearances)
+        if self._count > self.steps // 2:
+            self.mesh_force_max = max(self.mesh_force_max, float(mesh_force))
+        self.iterations_sum += iterations
+        self.iterations_max = max(self.iterations_max, iterations)
+
+    @property
+    def steps_done(self) -> int:
+        return self._count
+
+    def summary(self, status: str = "ok", **extra) -> dict:
+        """The summary dict; also closes results.csv and writes summary.json atomically."""
+        self.writer.close()
+        n = min(self._count, self.window)
+        ring = self._ring[:n] if n else np.zeros((1, N_BEARINGS))
+        data = {
+            "status": status,
+            "dynamic_factor": self.mesh_force_max / self.static_mesh_force_max
+            if self._count > self.steps // 2
+            else None,
+            "bearing_force_p2p": (ring.max(axis=0) - ring.min(axis=0)).tolist(),
+            "bearing_force_max": ring.max(axis=0).tolist(),
+            "eps_max": self.eps_max.tolist(),
+            "static_mesh_force_max": self.static_mesh_force_max,
+            "steps": self._count,
+            "coupling_iterations_mean": self.iterations_sum / max(self._count, 1),
+            "coupling_iterations_max": self.iterations_max,
+            "wall_time_s": time.perf_counter() - self._start,
+        }
+        data.update(extra)
+        write_json_atomic(self.out_dir / "summary.json", data)
+        return data

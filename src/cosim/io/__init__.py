@@ -1,0 +1,1 @@
+"""File input/output: results CSV, summaries (and later SSP/FMU archives)."""
