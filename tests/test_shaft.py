@@ -405,10 +405,10 @@ def test_free_free_slender_timoshenko_shaft_tends_to_euler_bernoulli():
 # ---------------------------------------------------------------- mesh
 
 
-def test_uniform_mesh_default_is_eight_equal_elements():
+def test_uniform_mesh_default_is_default_elements_equal_elements():
     z = uniform_mesh(0.16)
-    assert z.size == 9
-    assert np.allclose(np.diff(z), 0.02, rtol=1e-12)
+    assert z.size == DEFAULT_ELEMENTS + 1
+    assert np.allclose(np.diff(z), 0.16 / DEFAULT_ELEMENTS, rtol=1e-12)
 
 
 def test_uniform_mesh_contains_stations_for_any_density():
