@@ -14,37 +14,10 @@ import numpy as np
 
 from cosim.analysis.summary import RunRecorder
 from cosim.errors import CosimError, InputError
-from cosim.physics.newmark import CondensedNewmark
-from cosim.physics.structure import (
-    GearShaftModel,
-    ModalForm,
-    SystemParameters,
-    interface_tolerance,
-)
+from cosim.physics.dynamics import StructureStepper
+from cosim.physics.structure import GearShaftModel, SystemParameters
 
 BEARING_MODELS = ("nonlinear", "linear")
-
-
-def build_integrator(model: GearShaftModel) -> tuple[CondensedNewmark, ModalForm]:
-    """The condensed Newmark integrator of the structure, in modal coordinates.
-
-    Returns the integrator (its state vectors are modal coordinates η) and the
-    modal form (x = Φ η; its ``shifted`` wraps an interface force callback).
-    """
-    p = model.params
-    modal = model.modal_form()
-    forcing = [(model.static_forcing(model.static.pair), lambda t: 1.0)]
-    forcing += model.unbalance_forcing()
-    integrator = CondensedNewmark(
-        np.ones_like(modal.stiffness),
-        modal.damping,
-        modal.stiffness,
-        modal.interface,
-        p.time_step,
-        [(modal.shapes.T @ vec, fn) for vec, fn in forcing],
-        interface_tolerance(p),
-    )
-    return integrator, modal
 
 
 def static_mesh_force_max(model: GearShaftModel) -> float:
@@ -81,10 +54,7 @@ def simulate(
         raise InputError(f"periods = {periods} must be >= 1 mesh period")
     model = GearShaftModel(params)
     bearings = model.nonlinear_bearings if bearing == "nonlinear" else model.linear_bearings
-    integrator, modal = build_integrator(model)
-    force = model.interface_forces(model.mesh, model.static.mesh_offset, bearings)
-    modal_force = modal.shifted(force)
-    modal_lin = modal.interface_stiffness
+    stepper = StructureStepper(model)
     steps = periods * params.steps_per_mesh_period
     recorder = RunRecorder(
         out_dir,
@@ -93,25 +63,13 @@ def simulate(
         np.array([b.clearance for b in params.bearings]),
         static_mesh_force_max(model),
     )
-    offset = model.static.mesh_offset
-    x0 = model.static.x
-    eta0 = modal.to_modal(model.mass, x0)
-    state = integrator.initial_state(
-        0.0, eta0, np.zeros_like(eta0), modal_force, integrator.external_force(0.0)
-    )
-    y = model.interface.T @ x0
-    f, _, _ = force(y, np.zeros_like(y), 0.0)
-    recorder.record(0.0, y[2:], np.zeros(8), f[2:], force.last["mesh_force"], y[0] - offset, 0)
     extra = {"engine": "monolithic", "bearing": bearing, "periods": periods}
     try:
+        recorder.record_outputs(stepper.start(bearings))
         for _ in range(steps):
-            state, rep = integrator.step(state, modal_force)
-            recorder.record(
-                state.time, rep.y[2:], rep.ydot[2:], rep.f[2:] - (modal_lin @ rep.y)[2:],
-                force.last["mesh_force"], rep.y[0] - offset, rep.iterations,
-            )  # fmt: skip
+            recorder.record_outputs(stepper.step(bearings))
     except CosimError as err:
-        t = state.time + params.time_step
+        t = stepper.state.time + params.time_step if stepper.state else 0.0
         reason = f"step {recorder.steps_done}, t = {t:.6g} s: {err}"
         recorder.summary(status="failed", reason=reason, **extra)
         raise CosimError(f"monolithic run failed at {reason}") from err
@@ -131,4 +89,4 @@ def revolutions(params: SystemParameters, periods: int) -> float:
     return periods / params.gear.teeth_pinion
 
 
-__all__ = ["simulate", "build_integrator", "static_mesh_force_max", "BEARING_MODELS"]
+__all__ = ["simulate", "static_mesh_force_max", "BEARING_MODELS"]

@@ -84,6 +84,13 @@ class RunRecorder:
         self.iterations_sum += iterations
         self.iterations_max = max(self.iterations_max, iterations)
 
+    def record_outputs(self, out) -> None:
+        """Record a :class:`cosim.physics.dynamics.StepOutputs`."""
+        self.record(
+            out.time, out.position, out.velocity, out.bearing_force,
+            out.mesh_force, out.transmission_error, out.iterations,
+        )  # fmt: skip
+
     @property
     def steps_done(self) -> int:
         return self._count
