@@ -97,7 +97,7 @@ class JournalBearing:
     viscosity: float
 
     def __post_init__(self) -> None:
-        units = {"diameter": "m", "length": "m", "clearance": "m (radial)", "viscosity": "Pa·s"}
+        units = {"diameter": "m", "length": "m", "clearance": "m, radial", "viscosity": "Pa·s"}
         for name, unit in units.items():
             value = getattr(self, name)
             try:

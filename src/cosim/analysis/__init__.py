@@ -1,0 +1,1 @@
+"""Post-processing and plots (matplotlib, Agg backend)."""
