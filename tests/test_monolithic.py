@@ -1,0 +1,107 @@
+"""The monolithic reference solver on the paper's case."""
+
+import json
+
+import numpy as np
+import pytest
+
+from cosim.io.results import read_results, result_columns
+from cosim.monolithic import simulate
+from cosim.physics.gear import MeshModel, SpurGearPair, ToothDeviations
+from cosim.physics.structure import SystemParameters
+
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    summary = simulate(SystemParameters(), out, bearing="nonlinear", periods=32)
+    return out, summary
+
+
+def test_paper_case_runs_with_dynamic_factor_above_one_and_orbits_inside_clearance(paper_run):
+    out, summary = paper_run
+    assert summary["status"] == "ok"
+    assert summary["steps"] == 32 * 32 + 1
+    assert summary["dynamic_factor"] > 1.0
+    assert all(0.9 < e < 1.0 for e in summary["eps_max"])
+    data = read_results(out / "results.csv")
+    for b, clearance in ((1, 150e-6), (2, 150e-6), (3, 110e-6), (4, 110e-6)):
+        radius = np.hypot(data[f"b{b}_x"], data[f"b{b}_y"])
+        assert np.all(radius < clearance)
+    on_disk = json.loads((out / "summary.json").read_text())
+    assert on_disk["dynamic_factor"] == pytest.approx(summary["dynamic_factor"])
+
+
+def test_results_csv_has_the_documented_columns_and_one_row_per_step(paper_run):
+    out, summary = paper_run
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    assert header == result_columns()
+    assert header[:7] == ["time", "b1_x", "b1_y", "b1_vx", "b1_vy", "b1_Fx", "b1_Fy"]
+    assert header[-2:] == ["mesh_force", "transmission_error"]
+    data = read_results(out / "results.csv")
+    assert len(data["time"]) == summary["steps"]
+    dt = SystemParameters().time_step
+    assert np.allclose(np.diff(data["time"]), dt, rtol=1e-9)
+
+
+def test_bearing_forces_in_results_are_the_film_forces_at_the_recorded_motion(paper_run):
+    from cosim.physics.bearing import film_force
+
+    out, _ = paper_run
+    data = read_results(out / "results.csv")
+    p = SystemParameters()
+    for k in (10, 500, len(data["time"]) - 1):
+        for b in range(4):
+            pre = f"b{b + 1}_"
+            s = film_force(
+                p.bearings[b], data[pre + "x"][k], data[pre + "y"][k], data[pre + "vx"][k],
+                data[pre + "vy"][k], p.bearing_speed(b),
+            )  # fmt: skip
+            assert s.fx == pytest.approx(data[pre + "Fx"][k], rel=1e-8, abs=1e-6)
+            assert s.fy == pytest.approx(data[pre + "Fy"][k], rel=1e-8, abs=1e-6)
+
+
+def _relieved_light_load(torque, unbalance):
+    """Light torque (ε0 ≈ 0.84) and linear tip relief designed for it (the
+    quasi-static TE fluctuation nearly vanishes): small journal motions."""
+    pair = SpurGearPair()
+    load = torque / pair.base_radius_pinion
+    relief = load / (MeshModel(pair).k0 * pair.face_width)
+    length = pair.path_length - pair.base_pitch
+    dev = ToothDeviations(relief, length, relief, length)
+    return SystemParameters(torque=torque, unbalance=unbalance, deviations=dev)
+
+
+def _linear_vs_nonlinear(params, tmp_path):
+    simulate(params, tmp_path / "nl", bearing="nonlinear", periods=32)
+    simulate(params, tmp_path / "li", bearing="linear", periods=32)
+    a, b = read_results(tmp_path / "nl/results.csv"), read_results(tmp_path / "li/results.csv")
+    rel = {}
+    for key in ("b1_x", "b1_y", "b3_x", "b3_y"):
+        motion = np.max(np.abs(a[key] - a[key][0]))
+        assert motion > 5e-8  # the journals do move
+        rel[key] = np.max(np.abs(a[key] - b[key])) / motion
+    return rel
+
+
+def test_linear_bearings_are_the_first_order_limit_of_the_nonlinear_ones(tmp_path):
+    """Small motions: linear ≈ non-linear, and the gap is second order (it
+    doubles, relative to the motion, when the excitation doubles)."""
+    small = _linear_vs_nonlinear(_relieved_light_load(50.0, 1e-6), tmp_path / "a")
+    double = _linear_vs_nonlinear(_relieved_light_load(50.0, 2e-6), tmp_path / "b")
+    assert max(small.values()) < 0.015
+    assert 1.6 < double["b1_y"] / small["b1_y"] < 2.4
+
+
+def test_large_unbalance_makes_linear_and_nonlinear_bearings_differ(paper_run, tmp_path):
+    """At the paper's point (ε0 ≈ 0.92, 0.5 mm) the linear model is far off."""
+    _, nl = paper_run
+    li = simulate(SystemParameters(), tmp_path, bearing="linear", periods=32)
+    assert abs(li["eps_max"][0] - nl["eps_max"][0]) > 0.02
+
+
+def test_unknown_bearing_model_is_rejected(tmp_path):
+    from cosim.errors import InputError
+
+    with pytest.raises(InputError, match="bearing model"):
+        simulate(SystemParameters(), tmp_path, bearing="magnetic", periods=1)
