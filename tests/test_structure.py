@@ -92,7 +92,7 @@ def test_output_coupling_mode_is_the_lowest_and_torsional(model):
         inertia += model.mass[dof(node, 5), dof(node, 5)]
     expected = math.sqrt(p.output_coupling_stiffness / inertia) / (2 * math.pi)
     assert model.natural_frequencies[0] == pytest.approx(expected, rel=0.05)
-    assert model.mode_type(0) == "torsional"
+    assert model.mode_type(0) == "torsion"
 
 
 def test_unbalance_forcing_is_shaft_plus_wheel_mass_times_e_omega_squared(model):

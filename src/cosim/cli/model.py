@@ -51,7 +51,11 @@ def model_facts(speed: float, torque: float, modes: int = 12) -> dict:
             for b, s in enumerate(model.static.bearing_static)
         ],
         "natural_frequencies": [
-            {"hz": float(model.natural_frequencies[k]), "type": model.mode_type(k)}
+            {
+                "hz": float(model.natural_frequencies[k]),
+                "type": model.mode_type(k),
+                "energy_shares": model.mode_energy_shares(k),
+            }
             for k in range(min(modes, len(model.natural_frequencies)))
         ],
     }

@@ -655,17 +655,20 @@ class GearShaftModel:
 
     # -- facts -----------------------------------------------------------------
 
-    def mode_type(self, k: int) -> str:
-        """A one-word label of mode k: bending, torsion, axial, or a mix."""
+    def mode_energy_shares(self, k: int) -> dict[str, float]:
+        """Strain energy of mode k split into mesh, bearings, shaft bending,
+        torsion and axial parts (fractions summing to 1)."""
         shape = self.modes[:, k]
-        energy = np.zeros(6)
-        for local in range(6):
-            idx = np.arange(local, self.layout.n_dof, 6)
-            energy[local] = shape[idx] @ (
-                self.linearised_stiffness()[np.ix_(idx, idx)] @ shape[idx]
-            )
-        energy = np.abs(energy)
-        lateral = energy[[0, 1, 3, 4]].sum()
-        torsion, axial = energy[5], energy[2]
-        kind = max((lateral, "lateral"), (torsion, "torsional"), (axial, "axial"))[1]
-        return kind
+        y = self.interface.T @ shape
+        lin = self.linear_interface_stiffness()
+        parts = {"mesh": y[:2] @ lin[:2, :2] @ y[:2], "bearings": y[2:] @ lin[2:, 2:] @ y[2:]}
+        for name, locals_ in (("bending", (0, 1, 3, 4)), ("torsion", (5,)), ("axial", (2,))):
+            idx = np.concatenate([np.arange(j, self.layout.n_dof, 6) for j in locals_])
+            parts[name] = shape[idx] @ self.stiffness[np.ix_(idx, idx)] @ shape[idx]
+        total = sum(parts.values())
+        return {name: float(v / total) for name, v in parts.items()}
+
+    def mode_type(self, k: int) -> str:
+        """The dominant strain-energy part of mode k: mesh, bearings, bending, torsion or axial."""
+        shares = self.mode_energy_shares(k)
+        return max(shares, key=shares.get)
