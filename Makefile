@@ -19,12 +19,16 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests fmus
-	$(BIN)/ruff format --check src tests fmus
+	$(BIN)/ruff check src tests fmus benchmarks
+	$(BIN)/ruff format --check src tests fmus benchmarks
 
 demo: $(STAMP)
+	$(BIN)/cosim model
 	$(BIN)/cosim bearing static --diameter 0.070 --length 0.014 --clearance 150e-6 \
 	    --viscosity 0.02 --speed 700 --load 2047 --plot $(OUT)/bearing
+	$(BIN)/cosim run --engine monolithic --bearing nonlinear --out $(OUT)/paper-nonlinear --plot
+	$(BIN)/cosim run --engine monolithic --bearing linear --out $(OUT)/paper-linear --plot
+	@echo "demo results and plots in $(OUT)/"
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py

@@ -1,0 +1,67 @@
+"""``make bench``: wall-time figures of the hot paths and of the paper run.
+
+Reports medians over repeats measured in this one run (the machine is noisy:
+compare figures from the same run only). Never asserted by the tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from cosim.monolithic import simulate
+from cosim.physics.bearing import JournalBearing, film_force
+from cosim.physics.gear import MeshModel
+from cosim.physics.structure import SystemParameters
+
+
+def per_call(fn, calls: int, repeats: int = 5) -> float:
+    """Median µs per call of fn() over ``repeats`` batches of ``calls``."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            fn()
+        times.append((time.perf_counter() - t0) / calls * 1e6)
+    return statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--periods", type=int, default=256)
+    args = parser.parse_args()
+
+    bearing = JournalBearing(0.070, 0.014, 150e-6, 0.02)
+    us = per_call(lambda: film_force(bearing, 2e-5, -1.3e-4, 1e-3, -2e-3, 700.0), 20000)
+    print(f"bearing film_force (closed form + tangents): {us:8.2f} µs/call")
+    mesh = MeshModel()
+    pts = mesh.contact_points(0.01)
+    us = per_call(lambda: mesh.forces(pts, 4e-6, 1e-6), 20000)
+    print(f"mesh forces (2 lines x 20 slices):            {us:8.2f} µs/call")
+    us = per_call(lambda: mesh.contact_points(0.01), 5000)
+    print(f"mesh contact points:                          {us:8.2f} µs/call")
+
+    params = SystemParameters()
+    steps = args.periods * params.steps_per_mesh_period
+    for bearing_model in ("nonlinear", "linear"):
+        walls, iters = [], []
+        for _ in range(args.repeats):
+            with tempfile.TemporaryDirectory() as tmp:
+                t0 = time.perf_counter()
+                summary = simulate(params, Path(tmp), bearing=bearing_model, periods=args.periods)
+                walls.append(time.perf_counter() - t0)
+                iters.append(summary["coupling_iterations_mean"])
+        med = statistics.median(walls)
+        print(
+            f"monolithic {bearing_model:9s} paper run, {steps} steps: median {med:6.2f} s "
+            f"(incl. set-up), {steps / med:8.0f} steps/s, "
+            f"{statistics.median(iters):.2f} Newton iterations/step"
+        )
+
+
+if __name__ == "__main__":
+    main()
