@@ -230,10 +230,14 @@ class CondensedNewmark:
             ydot = c.velocity(y, y_n, yd_n, ya_n)
             f, dfdy, dfdv = force(y, ydot, t)
             residual = y - y_free - H @ f
-            jac = self._identity - H @ (dfdy + c.a1 * dfdv)
-            dy = np.linalg.solve(jac, -residual)
+            tangent = dfdy + c.a1 * dfdv
+            dy = np.linalg.solve(self._identity - H @ tangent, -residual)
             y = y + dy
             if np.all(np.abs(dy) <= self.tolerance):
+                # The force at the corrected point, to first order (the error is
+                # O(tolerance²)); it makes y = Uᵀx_new hold exactly and saves an
+                # evaluation of the interface force.
+                f = f + tangent @ dy
                 break
             if iteration >= self.max_iterations:
                 worst = np.max(np.abs(dy) / self.tolerance)
@@ -242,7 +246,6 @@ class CondensedNewmark:
                     f"iterations (last correction {worst:.3g} x tolerance)"
                 )
         ydot = c.velocity(y, y_n, yd_n, ya_n)
-        f, _, _ = force(y, ydot, t)
         x_new = x_free + self._gain @ f
         new = NewmarkState(
             t,
