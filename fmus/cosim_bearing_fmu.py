@@ -1,0 +1,159 @@
+"""ShortJournalBearing: the nonlinear short journal bearing as an FMI 2.0 co-simulation FMU.
+
+Stateless, direct feedthrough: the outputs are the film force, its exact
+tangents and diagnostics of :func:`cosim.physics.bearing.film_force` at the
+current inputs, evaluated once per input set (cached for the ~18 getters).
+Inputs x, y that the importer never sets follow the static equilibrium of
+``static_load`` (along −y) at the current omega, so a bare ``fmpy simulate``
+shows the bearing at rest in its equilibrium.
+
+The FMU bundles the ``cosim`` package in its resources and imports that copy.
+"""
+
+import sys
+from pathlib import Path
+
+# Import the cosim copy bundled next to this script (resources/), and drop a
+# cosim that an FMU unloaded earlier in this process left behind.
+_HERE = str(Path(__file__).resolve().parent)
+if _HERE not in sys.path:
+    sys.path.insert(0, _HERE)
+for _pkg in ("cosim", "pythonfmu"):
+    _mod = sys.modules.get(_pkg)
+    if _mod is not None and not Path(getattr(_mod, "__file__", None) or _HERE).exists():
+        for _name in [n for n in sys.modules if n == _pkg or n.startswith(_pkg + ".")]:
+            del sys.modules[_name]
+
+from pythonfmu import DefaultExperiment, Fmi2Slave  # noqa: E402
+from pythonfmu.enums import Fmi2Status  # noqa: E402
+
+from cosim.errors import CosimError  # noqa: E402
+from cosim.fmi.ports import (  # noqa: E402
+    BEARING_GEOMETRY,
+    BEARING_INPUTS,
+    BEARING_OUTPUTS,
+    EVAL_ECHO,
+    Ports,
+    bearing_output_values,
+    state_from_bytes,
+    state_to_bytes,
+)
+from cosim.physics.bearing import JournalBearing, film_force, static_equilibrium  # noqa: E402
+
+
+class ShortJournalBearing(Fmi2Slave):
+    """Short-bearing (Ocvirk, Gümbel conditions) film force and tangents, SI units."""
+
+    author = "cosim"
+    description = (
+        "Nonlinear short hydrodynamic journal bearing (Ocvirk, Guembel conditions): film "
+        "force on the journal, exact stiffness/damping tangents and diagnostics at the "
+        "input journal state. Stateless, direct feedthrough. Frame: x horizontal, y up, "
+        "omega > 0 from +x towards +y."
+    )
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=0.01, step_size=1e-4)
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self._par = {name: start for name, _, _, start in BEARING_GEOMETRY}
+        self._par["static_load"] = 2047.0
+        # None: never set by the importer -> follows the static equilibrium
+        self._in = {"x": None, "y": None, "vx": 0.0, "vy": 0.0, "omega": 700.0}
+        self._bearing = None
+        self._static = None
+        self._out = None
+
+        ports = Ports(self)
+        for name, unit, desc, _ in BEARING_GEOMETRY:
+            ports.parameter(name, unit, desc, self._par_getter(name), self._par_setter(name))
+        ports.parameter(
+            "static_load",
+            "N",
+            "static load on the journal along -y; inputs x, y never set start at its equilibrium",
+            self._par_getter("static_load"),
+            self._par_setter("static_load"),
+        )
+        for name, unit, desc in BEARING_INPUTS:
+            ports.input(name, unit, desc, self._in_getter(name), self._in_setter(name))
+        inputs = [name for name, _, _ in BEARING_INPUTS]
+        for name, unit, desc in BEARING_OUTPUTS:
+            echo = EVAL_ECHO.get(name)
+            depends, kind = ((echo,), "constant") if echo else (inputs, "dependent")
+            ports.output(name, unit, desc, self._out_getter(name), depends, kind)
+        self.ports = ports
+
+    # -- variable access ---------------------------------------------------
+
+    def _par_getter(self, name):
+        return lambda: self._par[name]
+
+    def _par_setter(self, name):
+        def setter(value):
+            self._par[name] = float(value)
+            self._bearing = self._static = self._out = None
+
+        return setter
+
+    def _in_getter(self, name):
+        return lambda: self._input(name)
+
+    def _in_setter(self, name):
+        def setter(value):
+            self._in[name] = float(value)
+            self._out = None
+            if name == "omega":
+                self._static = None
+
+        return setter
+
+    def _out_getter(self, name):
+        return lambda: (self._out or self._evaluate())[name]
+
+    # -- physics calls -----------------------------------------------------
+
+    def _journal_bearing(self) -> JournalBearing:
+        if self._bearing is None:
+            p = self._par
+            self._bearing = JournalBearing(
+                p["diameter"], p["length"], p["clearance"], p["viscosity"]
+            )
+        return self._bearing
+
+    def _input(self, name: str) -> float:
+        value = self._in[name]
+        if value is None:
+            if self._static is None:
+                load = (0.0, -self._par["static_load"])
+                self._static = static_equilibrium(self._journal_bearing(), load, self._in["omega"])
+            value = self._static.x0 if name == "x" else self._static.y0
+        return value
+
+    def _evaluate(self) -> dict:
+        try:
+            x, y, vx, vy, omega = (self._input(n) for n in ("x", "y", "vx", "vy", "omega"))
+            film = film_force(self._journal_bearing(), x, y, vx, vy, omega)
+        except CosimError as err:
+            self.log(f"{self.instance_name}: {err}", Fmi2Status.error)
+            raise
+        self._out = bearing_output_values(film, x, y, vx, vy)
+        return self._out
+
+    def exit_initialization_mode(self) -> None:
+        self._journal_bearing()  # reject an invalid geometry now, with its message
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        return True  # stateless
+
+    # -- FMU state ----------------------------------------------------------
+
+    def _get_fmu_state(self) -> dict:
+        return {"par": dict(self._par), "in": dict(self._in)}
+
+    def _set_fmu_state(self, state: dict) -> None:
+        if state["par"] != self._par:
+            self._bearing = None
+        self._par, self._in = dict(state["par"]), dict(state["in"])
+        self._static = self._out = None
+
+    _fmu_state_to_bytes = staticmethod(state_to_bytes)
+    _fmu_state_from_bytes = staticmethod(state_from_bytes)

@@ -1,0 +1,216 @@
+"""GearShaftStructure: shafts + spur gear pair + loads + Newmark, as an FMI 2.0 CS FMU.
+
+The bearings are external: per bearing b = 1..4 the inputs give the force on
+the journal and its tangents with the point they were evaluated at; doStep
+advances one Newmark step of :class:`cosim.physics.dynamics.StructureStepper`
+with that :class:`~cosim.physics.dynamics.BearingLinearisation` (tangents at
+zero = force held constant over the step). Outputs are states (no direct
+feedthrough): journal motion in each bearing, mesh force, transmission error,
+wheel-node motion. The run starts at t = 0 in the static equilibrium with zero
+velocity. Inputs never set by the importer stay at the static bearing forces
+and tangents, i.e. a bare ``fmpy simulate`` runs the structure on linearised
+bearings.
+
+The complete state (Newmark state + inputs) can be saved and restored
+(fmi2Get/SetFMUstate, serialisable), so a master can iterate a step.
+
+The FMU bundles the ``cosim`` package in its resources and imports that copy.
+"""
+
+import sys
+from pathlib import Path
+
+# Import the cosim copy bundled next to this script (resources/), and drop a
+# cosim that an FMU unloaded earlier in this process left behind.
+_HERE = str(Path(__file__).resolve().parent)
+if _HERE not in sys.path:
+    sys.path.insert(0, _HERE)
+for _pkg in ("cosim", "pythonfmu"):
+    _mod = sys.modules.get(_pkg)
+    if _mod is not None and not Path(getattr(_mod, "__file__", None) or _HERE).exists():
+        for _name in [n for n in sys.modules if n == _pkg or n.startswith(_pkg + ".")]:
+            del sys.modules[_name]
+
+import numpy as np  # noqa: E402
+from pythonfmu import DefaultExperiment, Fmi2Slave  # noqa: E402
+from pythonfmu.enums import Fmi2Status  # noqa: E402
+
+from cosim.errors import CosimError  # noqa: E402
+from cosim.fmi.ports import Ports, state_from_bytes, state_to_bytes  # noqa: E402
+from cosim.fmi.system import (  # noqa: E402
+    BEARING_INPUT_FIELDS,
+    BEARING_OUTPUT_FIELDS,
+    STRUCTURE_OUTPUTS,
+    STRUCTURE_PARAMETERS,
+    gear_shaft_model,
+    parameter_values,
+    static_bearing_inputs,
+    system_parameters,
+)
+from cosim.physics.dynamics import BearingLinearisation, StructureStepper  # noqa: E402
+from cosim.physics.structure import N_BEARINGS, SystemParameters  # noqa: E402
+
+_PAPER = SystemParameters()
+
+
+class GearShaftStructure(Fmi2Slave):
+    """Gear-shaft structure of the paper with external bearing forces, SI units."""
+
+    author = "cosim"
+    description = (
+        "Two Timoshenko shafts, spur gear pair (Velex-Maatar thin-slice mesh), torque "
+        "and unbalance loads, modal damping, Newmark (beta 1/4, gamma 1/2) with Newton on "
+        "the mesh contact. Bearing forces are inputs (force + tangents + evaluation point), "
+        "journal motions are outputs. No direct feedthrough."
+    )
+    default_experiment = DefaultExperiment(
+        start_time=0.0, stop_time=128 * _PAPER.time_step, step_size=_PAPER.time_step
+    )
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self._par = parameter_values(_PAPER)
+        self._u = np.zeros((N_BEARINGS, len(BEARING_INPUT_FIELDS)))  # effective inputs
+        self._set = np.zeros(self._u.shape, dtype=bool)  # set by the importer
+        self._model = None
+        self._stepper = None
+
+        ports = Ports(self)
+        for name, kind, unit, desc in STRUCTURE_PARAMETERS:
+            ports.parameter(
+                name, unit, desc, self._par_getter(name), self._par_setter(name, kind), kind
+            )
+        for b in range(N_BEARINGS):
+            for j, (field, unit, desc) in enumerate(BEARING_INPUT_FIELDS):
+                ports.input(
+                    f"b{b + 1}_{field}", unit, f"bearing {b + 1}: {desc}",
+                    self._in_getter(b, j), self._in_setter(b, j),
+                )  # fmt: skip
+        for b in range(N_BEARINGS):
+            for j, (field, unit, desc) in enumerate(BEARING_OUTPUT_FIELDS):
+                ports.output(f"b{b + 1}_{field}", unit, f"bearing {b + 1}: {desc}",
+                             self._journal_getter(b, j))  # fmt: skip
+        for name, unit, desc in STRUCTURE_OUTPUTS:
+            ports.output(name, unit, desc, self._global_getter(name))
+        ports.initial_depends_on_inputs = False  # the run starts from the static state
+        self.ports = ports
+
+    # -- variable access ---------------------------------------------------
+
+    def _par_getter(self, name):
+        return lambda: self._par[name]
+
+    def _par_setter(self, name, kind):
+        def setter(value):
+            self._par[name] = kind(value)
+            self._model = self._stepper = None
+
+        return setter
+
+    def _in_getter(self, b, j):
+        def getter():
+            self._ensure_model()
+            return float(self._u[b, j])
+
+        return getter
+
+    def _in_setter(self, b, j):
+        def setter(value):
+            self._u[b, j] = value
+            self._set[b, j] = True
+
+        return setter
+
+    def _journal_getter(self, b, j):
+        def getter():
+            out = self._started().outputs
+            return float((out.position if j < 2 else out.velocity)[b, j % 2])
+
+        return getter
+
+    def _global_getter(self, name):
+        def getter():
+            out = self._started().outputs
+            if name in ("mesh_force", "transmission_error"):
+                return getattr(out, name)
+            wheel, axis = name.split("_")
+            return float(out.wheel_motion[0 if wheel == "pinion" else 1, "xy".index(axis)])
+
+        return getter
+
+    # -- physics calls -----------------------------------------------------
+
+    def _ensure_model(self):
+        if self._model is None:
+            try:
+                self._model = gear_shaft_model(system_parameters(self._par))
+            except CosimError as err:
+                self.log(f"{self.instance_name}: {err}", Fmi2Status.error)
+                raise
+            defaults = static_bearing_inputs(self._model)
+            self._u = np.where(self._set, self._u, defaults)
+        return self._model
+
+    def _started(self) -> StructureStepper:
+        if self._stepper is None:
+            model = self._ensure_model()
+            stepper = StructureStepper(model)
+            stepper.start(model.linear_bearings)
+            self._stepper = stepper
+        return self._stepper
+
+    def _linearisation(self) -> BearingLinearisation:
+        u = self._u
+        return BearingLinearisation(
+            force=u[:, 0:2].copy(),
+            stiffness=u[:, 2:6].reshape(N_BEARINGS, 2, 2).copy(),
+            damping=u[:, 6:10].reshape(N_BEARINGS, 2, 2).copy(),
+            position=u[:, 10:12].copy(),
+            velocity=u[:, 12:14].copy(),
+        )
+
+    def exit_initialization_mode(self) -> None:
+        self._started()
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        stepper = self._started()
+        lag = current_time - stepper.state.time
+        if abs(lag) > 1e-9 * step_size:
+            self.log(
+                f"{self.instance_name}: doStep at t = {current_time!r} s but the structure is "
+                f"at t = {stepper.state.time!r} s; stepping from the structure's time",
+                Fmi2Status.warning,
+            )
+        try:
+            stepper.step(self._linearisation(), dt=step_size)
+        except CosimError as err:
+            self.log(f"{self.instance_name}: step at t = {current_time:.9g} s: {err}",
+                     Fmi2Status.error)  # fmt: skip
+            return False
+        return True
+
+    # -- FMU state ----------------------------------------------------------
+
+    def _get_fmu_state(self) -> dict:
+        return {
+            "par": dict(self._par),
+            "u": self._u.copy(),
+            "set": self._set.copy(),
+            "stepper": None if self._stepper is None else self._stepper.get_state(),
+        }
+
+    def _set_fmu_state(self, state: dict) -> None:
+        if state["par"] != self._par or self._model is None:
+            self._par = dict(state["par"])
+            self._model = self._stepper = None
+            self._ensure_model()
+        self._u, self._set = state["u"].copy(), state["set"].copy()
+        if state["stepper"] is None:
+            self._stepper = None
+        else:
+            if self._stepper is None:
+                self._stepper = StructureStepper(self._model)
+            self._stepper.set_state(state["stepper"])
+
+    _fmu_state_to_bytes = staticmethod(state_to_bytes)
+    _fmu_state_from_bytes = staticmethod(state_from_bytes)

@@ -1,0 +1,246 @@
+"""Build the project's FMUs: pythonfmu + a corrected modelDescription.xml.
+
+``python -m cosim.fmi.build [--out DIR]`` (or ``cosim build``) builds
+
+    DIR/ShortJournalBearing.fmu   (fmus/cosim_bearing_fmu.py)
+    DIR/LinearJournalBearing.fmu  (fmus/cosim_linear_bearing_fmu.py)
+    DIR/GearShaftStructure.fmu    (fmus/cosim_structure_fmu.py)
+
+with DIR = build/fmus by default. Each FMU bundles the ``cosim`` package
+source in its resources, so a Python with numpy and scipy runs it without
+this project installed.
+
+pythonfmu 0.7 lists the outputs in ModelStructure without dependencies (an
+importer must then assume every output depends on every input) and writes no
+InitialUnknowns and no units. After building, the modelDescription.xml inside
+the zip is rewritten from what the slave declared through
+:class:`cosim.fmi.ports.Ports`: UnitDefinitions, ``Outputs`` with their true
+``dependencies``/``dependenciesKind`` and the ``InitialUnknowns`` FMI 2.0
+requires. Every FMU is then checked with :func:`fmpy.validation.validate_fmu`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+import tempfile
+import time
+import zipfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from defusedxml.ElementTree import fromstring
+
+from cosim.errors import CosimError
+from cosim.fmi.ports import UNIT_BASE, Ports
+
+_PACKAGE_DIR = Path(__file__).resolve().parents[1]  # src/cosim
+_REPO_ROOT = Path(__file__).resolve().parents[3]
+
+#: FMU name → slave script (in the repository's fmus/ folder).
+FMU_SCRIPTS = {
+    "ShortJournalBearing": "cosim_bearing_fmu.py",
+    "LinearJournalBearing": "cosim_linear_bearing_fmu.py",
+    "GearShaftStructure": "cosim_structure_fmu.py",
+}
+
+#: FMI capability flags set on every FMU (pythonfmu build options).
+CAPABILITIES = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
+
+DEFAULT_OUT = Path("build") / "fmus"
+
+
+class BuildError(CosimError):
+    """An FMU could not be built or failed validation."""
+
+
+@dataclass(frozen=True)
+class BuiltFMU:
+    """One built FMU: its path, fmpy validation problems (empty = valid), build time (s)."""
+
+    name: str
+    path: Path
+    problems: tuple[str, ...]
+    seconds: float
+
+
+def fmus_dir() -> Path:
+    """The folder of the slave scripts (``<repo>/fmus``)."""
+    path = _REPO_ROOT / "fmus"
+    if not path.is_dir():
+        raise BuildError(
+            f"slave scripts not found: {path} does not exist. Build the FMUs from a source "
+            "checkout of the project (the scripts are not part of the installed package)"
+        )
+    return path
+
+
+def _slave_ports(script: Path) -> Ports:
+    """Instantiate the slave class of ``script`` (as pythonfmu does) to read its ports."""
+    if str(script.parent) not in sys.path:
+        sys.path.insert(0, str(script.parent))
+    module = importlib.import_module(script.stem)
+    from pythonfmu import Fmi2Slave
+
+    classes = [
+        obj
+        for obj in vars(module).values()
+        if isinstance(obj, type) and issubclass(obj, Fmi2Slave) and obj is not Fmi2Slave
+    ]
+    if len(classes) != 1:
+        raise BuildError(f"{script}: expected one Fmi2Slave subclass, found {len(classes)}")
+    slave = classes[0](instance_name="modelDescription", resources=str(script.parent))
+    ports = getattr(slave, "ports", None)
+    if not isinstance(ports, Ports):
+        raise BuildError(f"{script}: the slave declares no cosim.fmi.ports.Ports as .ports")
+    return ports
+
+
+def _unit_definitions(units: Sequence[str]) -> ET.Element:
+    node = ET.Element("UnitDefinitions")
+    for unit in units:
+        if unit not in UNIT_BASE:
+            raise BuildError(f"unit {unit!r} has no SI definition in cosim.fmi.ports.UNIT_BASE")
+        u = ET.SubElement(node, "Unit", name=unit)
+        ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in UNIT_BASE[unit].items()})
+    return node
+
+
+def rewrite_model_description(xml: bytes, ports: Ports) -> bytes:
+    """A modelDescription.xml with UnitDefinitions and the true ModelStructure.
+
+    Args:
+        xml: the modelDescription.xml pythonfmu wrote.
+        ports: the port declarations of the slave (dependencies per output).
+
+    Outputs list the inputs they depend on in step mode (empty = no direct
+    feedthrough); InitialUnknowns are all outputs (initial = calculated), each
+    depending on the parameters and, for the bearings, on the inputs.
+    """
+    root = fromstring(xml)
+    variables = root.find("ModelVariables")
+    index = {sv.get("name"): i for i, sv in enumerate(variables, start=1)}
+    units = sorted({r.get("unit") for r in variables.iter("Real") if r.get("unit")})
+    old = root.find("UnitDefinitions")
+    if old is not None:
+        root.remove(old)
+    position = list(root).index(root.find("CoSimulation")) + 1
+    root.insert(position, _unit_definitions(units))
+
+    structure = root.find("ModelStructure")
+    root.remove(structure)
+    structure = ET.SubElement(root, "ModelStructure")
+    outputs = sorted(ports.outputs.items(), key=lambda item: index[item[0]])
+    params = [index[p] for p in ports.parameters]
+    inputs = [index[i] for i in ports.inputs]
+    if outputs:
+        node = ET.SubElement(structure, "Outputs")
+        for name, dep in outputs:
+            deps = sorted(index[d] for d in dep.inputs)
+            attrib = {"index": str(index[name]), "dependencies": " ".join(map(str, deps))}
+            if deps:
+                attrib["dependenciesKind"] = " ".join([dep.kind] * len(deps))
+            ET.SubElement(node, "Unknown", attrib)
+        node = ET.SubElement(structure, "InitialUnknowns")
+        knowns = sorted(params + (inputs if ports.initial_depends_on_inputs else []))
+        for name, _ in outputs:
+            ET.SubElement(
+                node,
+                "Unknown",
+                {"index": str(index[name]), "dependencies": " ".join(map(str, knowns))},
+            )
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _rewrite_zip(fmu: Path, member: str, data: bytes) -> None:
+    """Replace one member of the zip ``fmu`` (atomic: a temporary file is renamed)."""
+    fd, tmp = tempfile.mkstemp(suffix=".fmu", dir=fmu.parent)
+    os.close(fd)
+    try:
+        with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
+            for info in src.infolist():
+                if info.filename != member:
+                    dst.writestr(info.filename, src.read(info))
+            dst.writestr(member, data)
+        os.replace(tmp, fmu)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def build_fmu(name: str, out_dir: Path, validate: bool = True) -> BuiltFMU:
+    """Build one FMU (``name`` a key of :data:`FMU_SCRIPTS`) into ``out_dir``.
+
+    Raises:
+        BuildError: unknown name, missing scripts, or (with validate) fmpy
+            validation problems.
+    """
+    from pythonfmu.builder import FmuBuilder
+
+    if name not in FMU_SCRIPTS:
+        raise BuildError(f"unknown FMU {name!r}: choose one of {', '.join(FMU_SCRIPTS)}")
+    start = time.perf_counter()
+    script = fmus_dir() / FMU_SCRIPTS[name]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = Path(
+        FmuBuilder.build_FMU(script, dest=out_dir, project_files=[_PACKAGE_DIR], **CAPABILITIES)
+    )
+    if path.name != f"{name}.fmu":  # pragma: no cover - model name = class name
+        raise BuildError(f"{script} built {path.name}, expected {name}.fmu")
+    with zipfile.ZipFile(path) as zf:
+        xml = zf.read("modelDescription.xml")
+    _rewrite_zip(path, "modelDescription.xml", rewrite_model_description(xml, _slave_ports(script)))
+    problems: tuple[str, ...] = ()
+    if validate:
+        from fmpy.validation import validate_fmu
+
+        problems = tuple(validate_fmu(str(path)))
+        if problems:
+            raise BuildError(f"{path} fails fmpy validation: " + "; ".join(problems))
+    return BuiltFMU(name, path, problems, time.perf_counter() - start)
+
+
+def build_all(out_dir: Path | str = DEFAULT_OUT, validate: bool = True) -> list[BuiltFMU]:
+    """Build every FMU of :data:`FMU_SCRIPTS` into ``out_dir`` (default build/fmus)."""
+    return [build_fmu(name, Path(out_dir), validate) for name in FMU_SCRIPTS]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``cosim build`` / ``python -m cosim.fmi.build``."""
+    parser.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})"
+    )
+    parser.add_argument(
+        "--no-validate", action="store_true", help="skip the fmpy validation of the FMUs"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build all FMUs and print one line per FMU; returns the exit status."""
+    for built in build_all(args.out, validate=not args.no_validate):
+        check = "not validated" if args.no_validate else "fmpy validate: ok"
+        print(f"{built.path}  ({built.seconds:.1f} s, {check})")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m cosim.fmi.build``: build the FMUs; user errors exit 2 without traceback."""
+    parser = argparse.ArgumentParser(
+        prog="python -m cosim.fmi.build", description="Build the FMUs into build/fmus."
+    )
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except CosimError as err:
+        print(f"cosim build: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

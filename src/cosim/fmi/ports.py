@@ -1,0 +1,273 @@
+"""Port helpers shared by the pythonfmu slave scripts in ``fmus/``.
+
+pythonfmu 0.7 writes neither units nor ModelStructure dependencies. The slave
+scripts therefore declare their variables through :class:`Ports`, which
+
+* registers pythonfmu variables whose XML carries a ``unit`` attribute and a
+  round-trip exact start value (:class:`UnitReal`; pythonfmu itself writes 16
+  significant digits, which loses the last bit);
+* records, for every output, the inputs it depends on and the kind of the
+  dependency; :mod:`cosim.fmi.build` reads that record to rewrite the
+  ModelStructure of the built FMU.
+
+It also holds the bearing port table (the nonlinear and the linear bearing FMU
+have the same ports) and the FMU state (de)serialisation. No physics here: the
+numbers come from :mod:`cosim.physics`.
+"""
+
+from __future__ import annotations
+
+import math
+import pickle
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from xml.etree.ElementTree import Element, SubElement
+
+from pythonfmu.enums import Fmi2Causality, Fmi2Variability
+from pythonfmu.variables import Boolean, Integer, Real, ScalarVariable
+
+#: SI base-unit exponents of every unit the FMUs use (FMI 2.0 <BaseUnit>).
+UNIT_BASE: dict[str, dict[str, int]] = {
+    "1": {},
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "s": {"s": 1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "kg": {"kg": 1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N/m": {"kg": 1, "s": -2},
+    "N.s/m": {"kg": 1, "s": -1},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "Pa": {"kg": 1, "m": -1, "s": -2},
+    "Pa.s": {"kg": 1, "m": -1, "s": -1},
+}
+
+
+class UnitReal(Real):
+    """A pythonfmu Real with a ``unit`` and an exactly round-tripping start value."""
+
+    def __init__(self, name: str, unit: str, start: float | None = None, **kwargs) -> None:
+        if unit not in UNIT_BASE:
+            raise ValueError(f"unit {unit!r} of {name} is not in UNIT_BASE")
+        super().__init__(name, start=start, **kwargs)
+        self.unit = unit
+
+    def to_xml(self) -> Element:
+        element = ScalarVariable.to_xml(self)
+        attrib = {"unit": self.unit}
+        if self.start is not None:
+            attrib["start"] = repr(float(self.start))
+        SubElement(element, "Real", attrib)
+        return element
+
+
+@dataclass(frozen=True)
+class OutputDependency:
+    """The inputs (names) an output depends on in step mode and the kind of each."""
+
+    inputs: tuple[str, ...]
+    kind: str
+
+
+class Ports:
+    """Declares the variables of one slave and records units and dependencies.
+
+    Args:
+        slave: the pythonfmu ``Fmi2Slave`` instance the variables belong to.
+    """
+
+    def __init__(self, slave) -> None:
+        self._slave = slave
+        self.outputs: dict[str, OutputDependency] = {}
+        self.parameters: list[str] = []
+        self.inputs: list[str] = []
+        #: whether the outputs depend on the inputs in Initialization Mode
+        self.initial_depends_on_inputs = True
+
+    def _register(self, var: ScalarVariable) -> None:
+        self._slave.register_variable(var, nested=False)
+
+    def parameter(
+        self,
+        name: str,
+        unit: str | None,
+        description: str,
+        getter: Callable[[], object],
+        setter: Callable[[object], None],
+        kind: type = float,
+    ) -> None:
+        """A fixed parameter (set before exitInitializationMode). kind: float, int or bool."""
+        common = dict(
+            causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed,
+            description=description,
+            getter=getter,
+            setter=setter,
+        )
+        if kind is float:
+            var = UnitReal(name, unit or "1", **common)
+        elif kind is int:
+            var = Integer(name, **common)
+        elif kind is bool:
+            var = Boolean(name, **common)
+        else:  # pragma: no cover - programming error
+            raise TypeError(f"parameter kind {kind!r}")
+        self._register(var)
+        self.parameters.append(name)
+
+    def input(
+        self,
+        name: str,
+        unit: str,
+        description: str,
+        getter: Callable[[], float],
+        setter: Callable[[float], None],
+    ) -> None:
+        """A continuous Real input."""
+        self._register(
+            UnitReal(
+                name,
+                unit,
+                causality=Fmi2Causality.input,
+                variability=Fmi2Variability.continuous,
+                description=description,
+                getter=getter,
+                setter=setter,
+            )
+        )
+        self.inputs.append(name)
+
+    def output(
+        self,
+        name: str,
+        unit: str,
+        description: str,
+        getter: Callable[[], float],
+        depends: Iterable[str] = (),
+        kind: str = "dependent",
+    ) -> None:
+        """A continuous Real output depending (in step mode) on the inputs ``depends``."""
+        self._register(
+            UnitReal(
+                name,
+                unit,
+                causality=Fmi2Causality.output,
+                variability=Fmi2Variability.continuous,
+                description=description,
+                getter=getter,
+            )
+        )
+        self.outputs[name] = OutputDependency(tuple(depends), kind)
+
+
+# --------------------------------------------------------------------------
+# the bearing FMUs' ports (shared by the nonlinear and the linear bearing)
+# --------------------------------------------------------------------------
+
+#: (name, unit, description) of the bearing inputs; frame of DESIGN §6.
+BEARING_INPUTS = (
+    ("x", "m", "journal centre x relative to the bearing centre (x horizontal)"),
+    ("y", "m", "journal centre y relative to the bearing centre (y vertical up)"),
+    ("vx", "m/s", "journal centre velocity along x"),
+    ("vy", "m/s", "journal centre velocity along y"),
+    ("omega", "rad/s", "shaft speed, > 0 spins the journal from +x towards +y"),
+)
+
+#: (name, unit, description) of the bearing outputs.
+BEARING_OUTPUTS = (
+    ("Fx", "N", "film force on the journal, x"),
+    ("Fy", "N", "film force on the journal, y"),
+    ("Kxx", "N/m", "stiffness Kxx = -dFx/dx"),
+    ("Kxy", "N/m", "stiffness Kxy = -dFx/dy"),
+    ("Kyx", "N/m", "stiffness Kyx = -dFy/dx"),
+    ("Kyy", "N/m", "stiffness Kyy = -dFy/dy"),
+    ("Cxx", "N.s/m", "damping Cxx = -dFx/dvx"),
+    ("Cxy", "N.s/m", "damping Cxy = -dFx/dvy"),
+    ("Cyx", "N.s/m", "damping Cyx = -dFy/dvx"),
+    ("Cyy", "N.s/m", "damping Cyy = -dFy/dvy"),
+    ("eps", "1", "eccentricity ratio |q|/C"),
+    ("attitude_angle", "rad", "angle from the load line (-F) to the journal centre, "
+     "counter-clockwise positive"),
+    ("h_min", "m", "minimum film thickness C (1 - eps)"),
+    ("p_max", "Pa", "peak film pressure (mid-plane)"),
+    ("x_eval", "m", "the input x the outputs were evaluated at"),
+    ("y_eval", "m", "the input y the outputs were evaluated at"),
+    ("vx_eval", "m/s", "the input vx the outputs were evaluated at"),
+    ("vy_eval", "m/s", "the input vy the outputs were evaluated at"),
+)  # fmt: skip
+
+#: (name, unit, description) of the bearing geometry parameters (paper bearing 1).
+BEARING_GEOMETRY = (
+    ("diameter", "m", "journal diameter D", 0.070),
+    ("length", "m", "bearing length L", 0.014),
+    ("clearance", "m", "radial clearance C", 150e-6),
+    ("viscosity", "Pa.s", "dynamic viscosity of the oil", 0.02),
+)
+
+#: the echo outputs and the input each one repeats.
+EVAL_ECHO = {"x_eval": "x", "y_eval": "y", "vx_eval": "vx", "vy_eval": "vy"}
+
+
+def attitude_angle(fx: float, fy: float, x: float, y: float) -> float:
+    """Angle (rad) from the load line to the journal centre, counter-clockwise positive.
+
+    The load on the journal is W = −F (N); q = (x, y) (m). At a static
+    equilibrium this is :attr:`cosim.physics.bearing.StaticSolution.attitude_angle`.
+    Returns 0 when F or q vanishes (the angle is undefined there).
+    """
+    wx, wy = -fx, -fy
+    if (wx == 0.0 and wy == 0.0) or (x == 0.0 and y == 0.0):
+        return 0.0
+    return math.atan2(wx * y - wy * x, wx * x + wy * y)
+
+
+def bearing_output_values(film, x: float, y: float, vx: float, vy: float) -> dict[str, float]:
+    """Output name → value for a :class:`~cosim.physics.bearing.FilmState` at (x, y, vx, vy).
+
+    Args:
+        film: any object with the FilmState fields (N, N/m, N·s/m, -, m, Pa).
+        x, y (m), vx, vy (m/s): the state it was evaluated at.
+    """
+    out = {
+        "Fx": film.fx, "Fy": film.fy,
+        "Kxx": film.kxx, "Kxy": film.kxy, "Kyx": film.kyx, "Kyy": film.kyy,
+        "Cxx": film.cxx, "Cxy": film.cxy, "Cyx": film.cyx, "Cyy": film.cyy,
+        "eps": film.eps, "h_min": film.h_min, "p_max": film.p_max,
+        "x_eval": x, "y_eval": y, "vx_eval": vx, "vy_eval": vy,
+    }  # fmt: skip
+    out["attitude_angle"] = attitude_angle(film.fx, film.fy, x, y)
+    return {k: float(v) for k, v in out.items()}
+
+
+# --------------------------------------------------------------------------
+# FMU state serialisation
+# --------------------------------------------------------------------------
+
+
+def state_to_bytes(state: object) -> bytes:
+    """Serialise an FMU state (dicts, floats, numpy arrays, cosim dataclasses)."""
+    return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def state_from_bytes(data: bytes) -> object:
+    """Inverse of :func:`state_to_bytes`. Only load states this FMU serialised:
+    unpickling runs code named in the data."""
+    return pickle.loads(data)  # noqa: S301 - the importer hands back our own bytes
+
+
+__all__ = [
+    "BEARING_GEOMETRY",
+    "BEARING_INPUTS",
+    "BEARING_OUTPUTS",
+    "EVAL_ECHO",
+    "OutputDependency",
+    "Ports",
+    "UNIT_BASE",
+    "UnitReal",
+    "attitude_angle",
+    "bearing_output_values",
+    "state_from_bytes",
+    "state_to_bytes",
+]
