@@ -346,6 +346,7 @@ def _peak_pressure(
     e2g = 2.0 * eps * ge + gamma
     b1 = (2.0 * eps * eps + 1.0) * gamma
     best = 0.0
+    tol = 1e-4 * step
     for k in range(1, n):
         vm = vals[k - 1]
         v0 = vals[k]
@@ -368,8 +369,13 @@ def _peak_pressure(
             dq = -6.0 * ea * s * c + 3.0 * eg * (c * c - s * s) + b1 * c - alpha * s
             if dq < 0.0:
                 dt = -q / dq
-                if -1e-7 < dt < 1e-7:
-                    # quadratic convergence: P(t) is within O(dt^2) of the peak
+                if -tol < dt < tol:
+                    # quadratic convergence: t + dt is within O(dt^2) of the peak
+                    # abscissa, so P(t + dt) is within O(dt^4) ~ 1e-16 of the peak
+                    # (lengths relative to the sample step, the scale of P)
+                    nu = nu1 + t + dt
+                    c = math.cos(nu)
+                    s = math.sin(nu)
                     break
             if q > 0.0:
                 lo = t
@@ -379,7 +385,7 @@ def _peak_pressure(
                 t += dt
             else:
                 t = 0.5 * (lo + hi)
-            if hi - lo < 1e-10:
+            if hi - lo < 1e-9 * tol:
                 nu = nu1 + t
                 c = math.cos(nu)
                 s = math.sin(nu)
