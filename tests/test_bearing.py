@@ -330,3 +330,17 @@ def test_out_of_range_eccentricity_in_helpers_raises_input_error():
             fn()
     with pytest.raises(InputError):
         linear_coefficients_load_frame(0.0)
+
+
+@pytest.mark.parametrize("eps", [0.9, 0.95, 0.98])
+def test_peak_pressure_when_the_film_is_active_on_the_thick_side_only(eps):
+    # journal near the wall moving away from it (pure squeeze): the active arc is
+    # the thick half, the pressure has two maxima near the arc ends
+    x, vx, vy = eps * B1.clearance, -0.05, 0.003
+    psi = np.linspace(0.0, 2.0 * math.pi, 400001)
+    p0 = pressure_field(B1, x, 0.0, vx, vy, 0.0, psi, np.array([0.0]))[0]
+    peaks = np.nonzero((p0[1:-1] > p0[:-2]) & (p0[1:-1] >= p0[2:]))[0]
+    assert len(peaks) == 2
+    s = film_force(B1, x, 0.0, vx, vy, 0.0)
+    assert s.p_max == pytest.approx(p0.max(), rel=1e-8)
+    assert s.p_max == pytest.approx(film_force_quadrature(B1, x, 0.0, vx, vy, 0.0).p_max, rel=1e-9)
