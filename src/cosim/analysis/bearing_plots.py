@@ -181,7 +181,7 @@ def plot_static_sweep(bearing: JournalBearing, solution: StaticSolution, path: s
     fig.suptitle(
         f"Short bearing D = {bearing.diameter * 1e3:g} mm, L = {bearing.length * 1e3:g} mm, "
         f"C = {bearing.clearance * 1e6:g} µm, μ = {bearing.viscosity:g} Pa·s, "
-        f"ω = {solution.omega:g} rad/s (dots: operating point)",
+        f"ω = {solution.omega:g} rad/s (markers: operating point; circle > 0, square < 0)",
         fontsize=10,
     )
     fig.tight_layout()
