@@ -35,6 +35,8 @@ from cosim.fmi.ports import (  # noqa: E402
     EVAL_ECHO,
     Ports,
     bearing_output_values,
+    get_real,
+    set_real,
     state_from_bytes,
     state_to_bytes,
 )
@@ -155,5 +157,7 @@ class ShortJournalBearing(Fmi2Slave):
         self._par, self._in = dict(state["par"]), dict(state["in"])
         self._static = self._out = None
 
+    get_real = get_real
+    set_real = set_real
     _fmu_state_to_bytes = staticmethod(state_to_bytes)
     _fmu_state_from_bytes = staticmethod(state_from_bytes)

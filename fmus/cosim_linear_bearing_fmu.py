@@ -39,6 +39,8 @@ from cosim.fmi.ports import (  # noqa: E402
     EVAL_ECHO,
     Ports,
     attitude_angle,
+    get_real,
+    set_real,
     state_from_bytes,
     state_to_bytes,
 )
@@ -155,7 +157,7 @@ class LinearJournalBearing(Fmi2Slave):
         except CosimError as err:
             self.log(f"{self.instance_name}: {err}", Fmi2Status.error)
             raise
-        f, k, c = model(0, np.array([x, y]), np.array([vx, vy]), 0.0)
+        f, k, c = (a[0] for a in model.evaluate(np.array([[x, y]]), np.array([[vx, vy]]), 0.0))
         eps = float(np.hypot(x, y)) / bearing.clearance
         out = {"Fx": float(f[0]), "Fy": float(f[1])}
         for i, row in enumerate("xy"):
@@ -201,5 +203,7 @@ class LinearJournalBearing(Fmi2Slave):
         self._lin, self._frozen = state["lin"], state["frozen"]
         self._out = None
 
+    get_real = get_real
+    set_real = set_real
     _fmu_state_to_bytes = staticmethod(state_to_bytes)
     _fmu_state_from_bytes = staticmethod(state_from_bytes)

@@ -36,7 +36,13 @@ from pythonfmu import DefaultExperiment, Fmi2Slave  # noqa: E402
 from pythonfmu.enums import Fmi2Status  # noqa: E402
 
 from cosim.errors import CosimError  # noqa: E402
-from cosim.fmi.ports import Ports, state_from_bytes, state_to_bytes  # noqa: E402
+from cosim.fmi.ports import (  # noqa: E402
+    Ports,
+    get_real,
+    set_real,
+    state_from_bytes,
+    state_to_bytes,
+)
 from cosim.fmi.system import (  # noqa: E402
     BEARING_INPUT_FIELDS,
     BEARING_OUTPUT_FIELDS,
@@ -212,5 +218,7 @@ class GearShaftStructure(Fmi2Slave):
                 self._stepper = StructureStepper(self._model)
             self._stepper.set_state(state["stepper"])
 
+    get_real = get_real
+    set_real = set_real
     _fmu_state_to_bytes = staticmethod(state_to_bytes)
     _fmu_state_from_bytes = staticmethod(state_from_bytes)

@@ -85,9 +85,16 @@ class Ports:
         self.inputs: list[str] = []
         #: whether the outputs depend on the inputs in Initialization Mode
         self.initial_depends_on_inputs = True
+        #: value reference → getter / setter of the Real variables (fast access)
+        self.real_getters: dict[int, Callable[[], float]] = {}
+        self.real_setters: dict[int, Callable[[float], None]] = {}
 
     def _register(self, var: ScalarVariable) -> None:
         self._slave.register_variable(var, nested=False)
+        if isinstance(var, Real):
+            self.real_getters[var.value_reference] = var.getter
+            if var.setter is not None:
+                self.real_setters[var.value_reference] = var.setter
 
     def parameter(
         self,
@@ -160,6 +167,29 @@ class Ports:
             )
         )
         self.outputs[name] = OutputDependency(tuple(depends), kind)
+
+
+def get_real(slave, vrs: list[int]) -> list[float]:
+    """Fast ``Fmi2Slave.get_real`` for slaves declared through :class:`Ports`.
+
+    pythonfmu's version type-checks and converts every value; the Ports getters
+    return floats already. Use as ``get_real = ports.get_real`` in the class body.
+    """
+    getters = slave.ports.real_getters
+    try:
+        return [getters[vr]() for vr in vrs]
+    except KeyError as err:
+        raise TypeError(f"valueReference {err.args[0]} is not a Real variable") from None
+
+
+def set_real(slave, vrs: list[int], values: list[float]) -> None:
+    """Fast ``Fmi2Slave.set_real`` for slaves declared through :class:`Ports`."""
+    setters = slave.ports.real_setters
+    try:
+        for vr, value in zip(vrs, values, strict=True):
+            setters[vr](value)
+    except KeyError as err:
+        raise TypeError(f"valueReference {err.args[0]} is not a settable Real") from None
 
 
 # --------------------------------------------------------------------------
@@ -268,6 +298,8 @@ __all__ = [
     "UnitReal",
     "attitude_angle",
     "bearing_output_values",
+    "get_real",
+    "set_real",
     "state_from_bytes",
     "state_to_bytes",
 ]

@@ -1,0 +1,359 @@
+"""The three FMUs through fmpy: validation, default experiments, exactness
+against cosim.physics, state save/restore, and a hand-written Newton
+co-simulation loop that reproduces the monolithic solver."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+from fmpy.validation import validate_fmu
+
+from cosim.fmi.build import build_all
+from cosim.fmi.ports import BEARING_OUTPUTS
+from cosim.physics.bearing import JournalBearing, film_force, static_equilibrium
+from cosim.physics.dynamics import StructureStepper
+from cosim.physics.structure import GearShaftModel, SystemParameters
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+BEARING_1 = JournalBearing(diameter=0.070, length=0.014, clearance=150e-6, viscosity=0.02)
+BEARING_3 = JournalBearing(diameter=0.090, length=0.018, clearance=110e-6, viscosity=0.02)
+OUTPUT_NAMES = [name for name, _, _ in BEARING_OUTPUTS]
+FILM_FIELDS = {"Fx": "fx", "Fy": "fy", "eps": "eps", "h_min": "h_min", "p_max": "p_max"}
+FILM_FIELDS.update({f"{m}{i}{j}": f"{m.lower()}{i}{j}" for m in "KC" for i in "xy" for j in "xy"})
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory) -> dict[str, Path]:
+    """All FMUs, built (and fmpy-validated by the builder) once per session."""
+    out = tmp_path_factory.mktemp("fmus")
+    return {built.name: built.path for built in build_all(out)}
+
+
+class Slave:
+    """An fmpy FMU2Slave addressed by variable names, initialised with ``parameters``."""
+
+    def __init__(self, path: Path, name: str = "instance", parameters: dict | None = None):
+        self.md = read_model_description(str(path))
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.unzipdir = extract(str(path))
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.unzipdir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        for key, value in (parameters or {}).items():
+            v = self.vars[key]
+            if v.type == "Integer":
+                self.fmu.setInteger([v.valueReference], [int(value)])
+            else:
+                self.fmu.setReal([v.valueReference], [float(value)])
+        self.fmu.exitInitializationMode()
+
+    def vrs(self, names):
+        return [self.vars[n].valueReference for n in names]
+
+    def set(self, names, values) -> None:
+        self.fmu.setReal(self.vrs(names), [float(v) for v in values])
+
+    def get(self, names) -> np.ndarray:
+        return np.array(self.fmu.getReal(self.vrs(names)))
+
+    def close(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+        shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+
+def film_outputs(bearing: JournalBearing, x, y, vx, vy, omega) -> dict[str, float]:
+    film = film_force(bearing, x, y, vx, vy, omega)
+    return {name: getattr(film, field) for name, field in FILM_FIELDS.items()}
+
+
+# --------------------------------------------------------------------------
+# model description
+# --------------------------------------------------------------------------
+
+
+def test_every_fmu_passes_fmpy_validation(fmus):
+    for name, path in fmus.items():
+        assert validate_fmu(str(path)) == [], name
+
+
+def test_model_structure_declares_the_true_dependencies(fmus):
+    md = read_model_description(str(fmus["ShortJournalBearing"]))
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+    assert inputs == {"x", "y", "vx", "vy", "omega"}
+    deps = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
+    assert deps["Fx"] == inputs and deps["Kyy"] == inputs and deps["p_max"] == inputs
+    assert deps["x_eval"] == {"x"} and deps["vy_eval"] == {"vy"}
+    assert {u.variable.name for u in md.initialUnknowns} == set(OUTPUT_NAMES)
+
+    md = read_model_description(str(fmus["LinearJournalBearing"]))
+    deps = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
+    assert deps["Fx"] == {"x", "y", "vx", "vy"} and deps["Kxx"] == set()
+
+    md = read_model_description(str(fmus["GearShaftStructure"]))
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    assert all(u.dependencies == [] for u in md.outputs)  # no direct feedthrough
+    names = {v.name for v in md.modelVariables}
+    for b in range(1, 5):
+        for port in ("Fx", "Kxy", "Cyx", "x_eval", "vy_eval", "x", "vy"):
+            assert f"b{b}_{port}" in names
+    assert {"mesh_force", "transmission_error", "pinion_x", "gear_y"} <= names
+    assert all(v.unit for v in md.modelVariables if v.type == "Real")
+    p = SystemParameters()
+    assert float(md.defaultExperiment.stepSize) == p.time_step
+
+
+# --------------------------------------------------------------------------
+# default experiments
+# --------------------------------------------------------------------------
+
+
+def test_bearing_simulates_a_journal_orbit(fmus):
+    st = static_equilibrium(BEARING_1, (0.0, -2047.0), 700.0)
+    t = np.linspace(0.0, 0.01, 101)
+    r, w = 0.03 * BEARING_1.clearance, 2 * math.pi * 200.0
+    signal = np.array(
+        list(zip(t, st.x0 + r * np.cos(w * t), st.y0 + r * np.sin(w * t),
+                 -r * w * np.sin(w * t), r * w * np.cos(w * t), strict=True)),
+        dtype=[("time", float), ("x", float), ("y", float), ("vx", float), ("vy", float)],
+    )  # fmt: skip
+    res = simulate_fmu(str(fmus["ShortJournalBearing"]), input=signal)
+    assert len(res) > 50 and res["time"][-1] == pytest.approx(0.01)
+    assert np.ptp(res["Fx"]) > 10.0  # the orbit moves the force
+    for row in res[::10]:
+        ref = film_outputs(BEARING_1, row["x_eval"], row["y_eval"], row["vx_eval"],
+                           row["vy_eval"], 700.0)  # fmt: skip
+        for name, value in ref.items():
+            assert row[name] == pytest.approx(value, rel=1e-12, abs=1e-300), name
+
+
+def test_bearings_rest_at_their_static_equilibrium_by_default(fmus):
+    res = simulate_fmu(str(fmus["ShortJournalBearing"]))
+    assert res["Fy"][-1] == pytest.approx(2047.0, rel=1e-9)
+    assert abs(res["Fx"][-1]) < 1e-6
+    res = simulate_fmu(str(fmus["LinearJournalBearing"]), start_values={"static_load_x": 500.0})
+    assert res["Fx"][-1] == pytest.approx(-500.0, rel=1e-12)
+    assert res["Fy"][-1] == pytest.approx(2047.0, rel=1e-12)
+
+
+def test_structure_simulates_its_default_experiment(fmus):
+    res = simulate_fmu(str(fmus["GearShaftStructure"]))
+    p = SystemParameters()
+    assert len(res) == 129 and res["time"][-1] == pytest.approx(128 * p.time_step)
+    names = [f"b{b}_{c}" for b in range(1, 5) for c in ("x", "y")]
+    q = np.array([[row[n] for n in names] for row in res])
+    assert np.all(np.isfinite(q)) and np.max(np.abs(q)) < 150e-6
+    assert np.all(res["mesh_force"] > 0)
+
+
+# --------------------------------------------------------------------------
+# exactness and independence
+# --------------------------------------------------------------------------
+
+
+def _random_states(rng, bearing, n):
+    for _ in range(n):
+        eps, angle = rng.uniform(0.0, 0.95), rng.uniform(-math.pi, math.pi)
+        x, y = eps * bearing.clearance * math.cos(angle), eps * bearing.clearance * math.sin(angle)
+        vx, vy = rng.normal(scale=0.02, size=2)
+        omega = rng.choice([-1.0, 1.0]) * rng.uniform(50.0, 1500.0)
+        yield x, y, vx, vy, omega
+
+
+def _check(slave, bearing, state):
+    slave.set(["x", "y", "vx", "vy", "omega"], state)
+    got = dict(zip(OUTPUT_NAMES, slave.get(OUTPUT_NAMES), strict=True))
+    for name, value in film_outputs(bearing, *state).items():
+        assert got[name] == pytest.approx(value, rel=1e-12, abs=1e-300), name
+    assert [got[n] for n in ("x_eval", "y_eval", "vx_eval", "vy_eval")] == list(state[:4])
+
+
+def test_bearing_fmu_equals_film_force_on_random_states(fmus):
+    rng = np.random.default_rng(7)
+    slave = Slave(fmus["ShortJournalBearing"])
+    try:
+        for state in _random_states(rng, BEARING_1, 60):
+            _check(slave, BEARING_1, state)
+    finally:
+        slave.close()
+
+
+def test_two_bearing_instances_with_different_parameters_stay_independent(fmus):
+    geometry = {"diameter": 0.090, "length": 0.018, "clearance": 110e-6, "viscosity": 0.02}
+    a = Slave(fmus["ShortJournalBearing"], "bearing1")
+    b = Slave(fmus["ShortJournalBearing"], "bearing3", geometry)
+    try:
+        rng = np.random.default_rng(3)
+        for sa, sb in zip(_random_states(rng, BEARING_1, 10), _random_states(rng, BEARING_3, 10),
+                          strict=True):  # fmt: skip
+            _check(a, BEARING_1, sa)
+            _check(b, BEARING_3, sb)
+        assert a.get(["clearance"])[0] == 150e-6 and b.get(["clearance"])[0] == 110e-6
+    finally:
+        a.close()
+        b.close()
+
+
+# --------------------------------------------------------------------------
+# state save / restore
+# --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["ShortJournalBearing", "LinearJournalBearing"])
+def test_bearing_state_restore_is_exact(fmus, name):
+    slave = Slave(fmus[name])
+    inputs = ["x", "y", "vx", "vy"]
+    try:
+        slave.set(inputs, [1e-5, -1.2e-4, 0.01, -0.02])
+        slave.fmu.doStep(0.0, 1e-4)
+        before = slave.get(OUTPUT_NAMES)
+        state = slave.fmu.getFMUstate()
+        blob = slave.fmu.serializeFMUstate(state)
+        slave.set(inputs, [-3e-5, -0.9e-4, -0.03, 0.0])
+        slave.fmu.doStep(1e-4, 1e-4)
+        assert not np.array_equal(slave.get(OUTPUT_NAMES), before)
+        slave.fmu.setFMUstate(state)
+        assert np.array_equal(slave.get(OUTPUT_NAMES), before)
+        slave.set(inputs, [0.0, 0.0, 0.0, 0.0])
+        restored = slave.fmu.deSerializeFMUstate(blob)
+        slave.fmu.setFMUstate(restored)
+        assert np.array_equal(slave.get(OUTPUT_NAMES), before)
+        slave.fmu.freeFMUstate(state)
+        slave.fmu.freeFMUstate(restored)
+    finally:
+        slave.close()
+
+
+STRUCTURE_OUT = [f"b{b}_{c}" for b in range(1, 5) for c in ("x", "y", "vx", "vy")] + [
+    "mesh_force", "transmission_error", "pinion_x", "pinion_y", "gear_x", "gear_y",
+]  # fmt: skip
+
+
+def test_structure_state_restore_is_exact(fmus):
+    slave = Slave(fmus["GearShaftStructure"])
+    h = SystemParameters().time_step
+    try:
+        for n in range(3):
+            slave.fmu.doStep(n * h, h)
+        state = slave.fmu.getFMUstate()
+        blob = slave.fmu.serializeFMUstate(state)
+        slave.set(["b1_Fx", "b3_Kyy"], [50.0, 1e8])
+        slave.fmu.doStep(3 * h, h)
+        slave.fmu.doStep(4 * h, h)
+        first = slave.get(STRUCTURE_OUT)
+        for saved in (state, slave.fmu.deSerializeFMUstate(blob)):
+            slave.fmu.setFMUstate(saved)
+            slave.set(["b1_Fx", "b3_Kyy"], [50.0, 1e8])
+            slave.fmu.doStep(3 * h, h)
+            slave.fmu.doStep(4 * h, h)
+            assert np.array_equal(slave.get(STRUCTURE_OUT), first)
+            slave.fmu.freeFMUstate(saved)
+    finally:
+        slave.close()
+
+
+# --------------------------------------------------------------------------
+# co-simulation loop = monolithic solver
+# --------------------------------------------------------------------------
+
+STEPS = 64
+
+
+def test_newton_cosimulation_through_fmpy_reproduces_the_monolithic_solver(fmus):
+    params = SystemParameters()
+    model = GearShaftModel(params)
+    reference = StructureStepper(model)
+    reference.start(model.nonlinear_bearings)
+    ref = np.array([reference.step(model.nonlinear_bearings).position for _ in range(STEPS)])
+
+    clearance = np.array([b.clearance for b in params.bearings])
+    pos = [f"b{b}_{c}" for b in range(1, 5) for c in ("x", "y")]
+    vel = [f"b{b}_{c}" for b in range(1, 5) for c in ("vx", "vy")]
+    fields = ("Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy",
+              "x_eval", "y_eval", "vx_eval", "vy_eval")  # fmt: skip
+    inputs = [f"b{b}_{f}" for b in range(1, 5) for f in fields]
+    slave = Slave(fmus["GearShaftStructure"])
+    h, t = params.time_step, 0.0
+    iterations, worst = [], 0.0
+    try:
+        q, v = slave.get(pos).reshape(4, 2), slave.get(vel).reshape(4, 2)
+        for n in range(STEPS):
+            saved = slave.fmu.getFMUstate()
+            for k in range(1, 21):  # noqa: B007 - k is the iteration count
+                values = []
+                for b in range(4):
+                    s = film_force(params.bearings[b], *q[b], *v[b], params.bearing_speed(b))
+                    values += [s.fx, s.fy, s.kxx, s.kxy, s.kyx, s.kyy,
+                               s.cxx, s.cxy, s.cyx, s.cyy, *q[b], *v[b]]  # fmt: skip
+                slave.set(inputs, values)
+                slave.fmu.doStep(t, h)
+                q_new, v_new = slave.get(pos).reshape(4, 2), slave.get(vel).reshape(4, 2)
+                change = np.max(np.abs(q_new - q) / clearance[:, None])
+                q, v = q_new, v_new
+                if change < 1e-12:
+                    break
+                slave.fmu.setFMUstate(saved)
+            else:
+                pytest.fail(f"step {n}: coupling did not converge (last change {change:.3g} C)")
+            slave.fmu.freeFMUstate(saved)
+            iterations.append(k)
+            t += h
+            error = np.max(np.abs(q - ref[n]) / clearance[:, None])
+            worst = max(worst, error)
+            assert error < 1e-9, f"step {n}: |q - q_monolithic| = {error:.3g} C"
+    finally:
+        slave.close()
+    print("coupling iterations per step", iterations, "max error", worst)
+    assert max(iterations) <= 8
+
+
+# --------------------------------------------------------------------------
+# self-contained: the FMUs run on the cosim copy in their resources
+# --------------------------------------------------------------------------
+
+
+def test_fmus_import_their_bundled_cosim_copy(fmus, tmp_path):
+    runs = [(str(p), 4e-4 if "Bearing" in n else 4.4e-5) for n, p in fmus.items()]
+    script = textwrap.dedent(
+        f"""
+        import importlib.util, json, sys
+        from pathlib import Path
+        src = Path({str(SRC)!r}).resolve()
+        sys.path[:] = [p for p in sys.path if not p or Path(p).resolve() != src]
+        assert importlib.util.find_spec("cosim") is None, "cosim still importable"
+        from fmpy import simulate_fmu
+        files = []
+        for fmu, stop in {runs!r}:
+            res = simulate_fmu(fmu, stop_time=stop)
+            assert len(res) >= 3
+            files.append(sys.modules["cosim"].__file__)
+        print(json.dumps(files))
+        """
+    )
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=env, cwd=tmp_path
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    import json
+
+    files = [Path(f) for f in json.loads(done.stdout.strip().splitlines()[-1])]
+    for f in files:
+        assert not f.is_relative_to(SRC) and f.parts[-3] == "resources", f
+    assert len(set(files)) == 3  # each FMU used its own copy (the previous one was removed)
