@@ -344,3 +344,13 @@ def test_peak_pressure_when_the_film_is_active_on_the_thick_side_only(eps):
     s = film_force(B1, x, 0.0, vx, vy, 0.0)
     assert s.p_max == pytest.approx(p0.max(), rel=1e-8)
     assert s.p_max == pytest.approx(film_force_quadrature(B1, x, 0.0, vx, vy, 0.0).p_max, rel=1e-9)
+
+
+def test_skipping_the_peak_pressure_leaves_force_and_tangents_unchanged():
+    from cosim.physics.bearing import JournalBearing, film_force
+
+    bearing = JournalBearing(0.070, 0.014, 150e-6, 0.02)
+    full = film_force(bearing, 3e-5, -1.2e-4, 2e-3, -1e-3, 700.0)
+    fast = film_force(bearing, 3e-5, -1.2e-4, 2e-3, -1e-3, 700.0, peak_pressure=False)
+    assert fast[:12] == full[:12]
+    assert math.isnan(fast.p_max) and full.p_max > 0

@@ -198,6 +198,7 @@ def _kernel(
     vx: float,
     vy: float,
     omega: float,
+    peak_pressure: bool = True,
 ) -> FilmState:
     """Closed-form film force and tangents for one state (floats only)."""
     e = math.hypot(x, y)
@@ -300,13 +301,17 @@ def _kernel(
     cxy = (crr - ctt) * cs + crt * (cc - ss)
     cyy = crr * ss + 2.0 * crt * cs + ctt * cc
 
-    if gmag > 0.0:
+    if not peak_pressure:
+        p_max = math.nan  # not asked for: the hot path skips the 1-D search
+    elif gmag > 0.0:
         p_max = _peak_pressure(eps, r, -ca, -sa, c1, s1, dnu)
         p_max *= 0.75 * mu * length * length * gmag / (clearance**3 * r2 * r2 * r2)
     else:
         p_max = 0.0
 
-    check = fx + fy + kxx + kxy + kyx + kyy + cxx + cxy + cyy + p_max
+    check = fx + fy + kxx + kxy + kyx + kyy + cxx + cxy + cyy
+    if peak_pressure:
+        check += p_max
     if not math.isfinite(check):
         raise BearingContactError(
             f"film force is not finite at eps = {eps:.17g} (radial clearance {clearance:.6g} m); "
@@ -408,6 +413,8 @@ def film_force(
     vx: float | np.ndarray,
     vy: float | np.ndarray,
     omega: float | np.ndarray,
+    *,
+    peak_pressure: bool = True,
 ) -> FilmState:
     """Closed-form short-bearing film force on the journal, exact tangents, diagnostics.
 
@@ -416,6 +423,8 @@ def film_force(
         x, y: journal centre relative to the bearing centre, m.
         vx, vy: journal centre velocity, m/s.
         omega: shaft speed, rad/s (> 0 spins from +x towards +y; 0 = pure squeeze).
+        peak_pressure: compute p_max (a 1-D search, about half the cost of a
+            call); with False, p_max is NaN — for time-stepping hot paths.
 
     Scalars (Python or numpy floats) take the fast path (a few µs); numpy
     arrays broadcast together and return a :class:`FilmState` of arrays.
@@ -439,6 +448,7 @@ def film_force(
             float(vx),
             float(vy),
             float(omega),
+            peak_pressure,
         )
     return _vectorised(_kernel, bearing, x, y, vx, vy, omega)
 
