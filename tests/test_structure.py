@@ -124,7 +124,9 @@ def test_modal_coordinates_reproduce_the_physical_newmark_integration():
         np.ones_like(modal.stiffness), modal.damping, modal.stiffness, modal.interface,
         params.time_step, [(modal.shapes.T @ v, fn) for v, fn in forcing], tol,
     )  # fmt: skip
-    mforce = modal.shifted(force)
+    mforce = m.interface_forces(
+        m.mesh, m.static.mesh_offset, m.nonlinear_bearings, modal.interface_stiffness
+    )
     x0 = m.static.x
     s1 = phys.initial_state(0.0, x0, 0 * x0, force, phys.external_force(0.0))
     eta = modal.to_modal(m.mass, x0)

@@ -41,10 +41,11 @@ class BearingLinearisation:
     position: np.ndarray = field(default_factory=lambda: np.zeros((N_BEARINGS, 2)))
     velocity: np.ndarray = field(default_factory=lambda: np.zeros((N_BEARINGS, 2)))
 
-    def __call__(self, b: int, q: np.ndarray, qdot: np.ndarray, t: float):
-        k, c = self.stiffness[b], self.damping[b]
-        f = self.force[b] - k @ (q - self.position[b]) - c @ (qdot - self.velocity[b])
-        return f, k, c
+    def evaluate(self, q: np.ndarray, qdot: np.ndarray, t: float):
+        """Bearing model interface: forces (4, 2) and tangents at q, q̇ (4, 2)."""
+        f = self.force - np.einsum("bij,bj->bi", self.stiffness, q - self.position)
+        f -= np.einsum("bij,bj->bi", self.damping, qdot - self.velocity)
+        return f, self.stiffness, self.damping
 
 
 @dataclass
@@ -78,7 +79,8 @@ def build_integrator(
         model: the assembled system. dt: time step (s), default params.time_step.
 
     Returns the integrator (its state vectors are modal coordinates η) and the
-    modal form (x = Φ η; its ``shifted`` wraps an interface force callback).
+    modal form (x = Φ η; pass its ``interface_stiffness`` as the ``shift`` of
+    :meth:`GearShaftModel.interface_forces`).
     """
     p = model.params
     modal = model.modal_form()
@@ -112,29 +114,38 @@ class StructureStepper:
         self._wheel = self.modal.shapes[self._wheel_dofs(), :]
         self.state: NewmarkState | None = None
         self.outputs: StepOutputs | None = None
+        # One force callback for the whole run (its contact-point cache then
+        # survives restore-and-retry); the bearing model is swapped per call.
+        self._bearings: BearingModel | None = None
+        m = model
+        self._force = m.interface_forces(
+            m.mesh, m.static.mesh_offset, self, self.modal.interface_stiffness
+        )
+        self._plain_force = m.interface_forces(m.mesh, m.static.mesh_offset, self)
+
+    def evaluate(self, q, qdot, t):
+        """Bearing model indirection: the model given to the current call."""
+        return self._bearings.evaluate(q, qdot, t)
 
     def _wheel_dofs(self) -> list[int]:
         lay = self.model.layout
         return [6 * lay.pinion_wheel_node, 6 * lay.pinion_wheel_node + 1,
                 6 * lay.gear_wheel_node, 6 * lay.gear_wheel_node + 1]  # fmt: skip
 
-    def _force(self, bearings: BearingModel):
-        m = self.model
-        force = m.interface_forces(m.mesh, m.static.mesh_offset, bearings)
-        return force, self.modal.shifted(force)
-
     def start(self, bearings: BearingModel) -> StepOutputs:
         """Initial state (t = 0, static position, zero velocity) and its outputs."""
         m = self.model
-        force, shifted = self._force(bearings)
+        self._bearings = bearings
         x0 = m.static.x
         eta0 = self.modal.to_modal(m.mass, x0)
         self.state = self.integrator.initial_state(
-            0.0, eta0, np.zeros_like(eta0), shifted, self.integrator.external_force(0.0)
+            0.0, eta0, np.zeros_like(eta0), self._force, self.integrator.external_force(0.0)
         )
         y = m.interface.T @ x0
-        f, _, _ = force(y, np.zeros_like(y), 0.0)
-        self.outputs = self._outputs(y, np.zeros_like(y), f, force.last["mesh_force"], 0)
+        f, _, _ = self._plain_force(y, np.zeros_like(y), 0.0)
+        self.outputs = self._outputs(
+            y, np.zeros_like(y), f, self._plain_force.last["mesh_force"], 0
+        )
         return self.outputs
 
     def step(self, bearings: BearingModel, dt: float | None = None) -> StepOutputs:
@@ -144,10 +155,12 @@ class StructureStepper:
         dt = self.dt if dt is None else dt
         if dt not in self._integrators:
             self._integrators[dt] = build_integrator(self.model, dt)[0]
-        force, shifted = self._force(bearings)
-        self.state, rep = self._integrators[dt].step(self.state, shifted)
+        self._bearings = bearings
+        self.state, rep = self._integrators[dt].step(self.state, self._force)
         f = rep.f - self.modal.interface_stiffness @ rep.y
-        self.outputs = self._outputs(rep.y, rep.ydot, f, force.last["mesh_force"], rep.iterations)
+        self.outputs = self._outputs(
+            rep.y, rep.ydot, f, self._force.last["mesh_force"], rep.iterations
+        )
         return self.outputs
 
     def _outputs(self, y, ydot, f, mesh_force, iterations) -> StepOutputs:

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Protocol
 
 import numpy as np
 import scipy.linalg
@@ -49,8 +50,61 @@ N_BEARINGS = 4
 N_INTERFACE = 2 + 2 * N_BEARINGS
 GRAVITY = 9.81  # m/s²
 
-# BearingModel(b, q, qdot, t) -> (force (2,), K (2, 2), C (2, 2)); N, N/m, N·s/m.
-BearingModel = Callable[[int, np.ndarray, np.ndarray, float], tuple]
+
+class BearingModel(Protocol):
+    """Forces of the four bearings on their journals.
+
+    ``evaluate(q (4, 2) m, qdot (4, 2) m/s, t s) -> (F (4, 2) N, K (4, 2, 2)
+    N/m, C (4, 2, 2) N·s/m)`` with K = −∂F/∂q, C = −∂F/∂q̇.
+    """
+
+    def evaluate(self, q: np.ndarray, qdot: np.ndarray, t: float) -> tuple: ...
+
+
+class FilmBearings:
+    """The non-linear short-bearing film force of each bearing (DESIGN §3.3).
+
+    Args:
+        bearings: the four bearings; speeds: their shaft speeds (rad/s).
+    """
+
+    def __init__(self, bearings, speeds) -> None:
+        self.bearings, self.speeds = tuple(bearings), tuple(float(w) for w in speeds)
+
+    def evaluate(self, q, qdot, t):
+        # Python floats in, one array out: numpy scalar access would cost more
+        # than the closed form itself.
+        values = []
+        for b, ((x, y), (vx, vy)) in enumerate(zip(q.tolist(), qdot.tolist(), strict=True)):
+            values.extend(
+                film_force(self.bearings[b], x, y, vx, vy, self.speeds[b], peak_pressure=False)[:10]
+            )
+        out = np.array(values).reshape(N_BEARINGS, 10)
+        return (
+            out[:, :2],
+            out[:, 2:6].reshape(N_BEARINGS, 2, 2),
+            out[:, 6:].reshape(N_BEARINGS, 2, 2),
+        )
+
+
+class LinearBearings:
+    """8 constant coefficients about each bearing's static equilibrium (DESIGN §3.4):
+    F = F0 − K (q − q0) − C q̇, with F0 = −(static load).
+
+    Args:
+        loads: static journal loads (4, 2), N; statics: their StaticSolutions.
+    """
+
+    def __init__(self, loads: np.ndarray, statics) -> None:
+        self.f0 = -np.asarray(loads, float)
+        self.q0 = np.array([[s.x0, s.y0] for s in statics])
+        self.k = np.array([np.asarray(s.K) for s in statics])
+        self.c = np.array([np.asarray(s.C) for s in statics])
+
+    def evaluate(self, q, qdot, t):
+        f = self.f0 - np.einsum("bij,bj->bi", self.k, q - self.q0)
+        f -= np.einsum("bij,bj->bi", self.c, qdot)
+        return f, self.k, self.c
 
 
 @dataclass(frozen=True)
@@ -314,16 +368,6 @@ class ModalForm:
         """η = Φᵀ M x."""
         return self.shapes.T @ (mass @ x)
 
-    def shifted(self, force):
-        """Interface force f + L y (and tangent df/dy + L) for the modal equations."""
-        lin = self.interface_stiffness
-
-        def shifted_force(y, ydot, t):
-            f, dfdy, dfdv = force(y, ydot, t)
-            return f + lin @ y, dfdy + lin, dfdv
-
-        return shifted_force
-
 
 @dataclass
 class StaticState:
@@ -491,51 +535,58 @@ class GearShaftModel:
         pw, gw = self.layout.pinion_wheel_node, self.layout.gear_wheel_node
         return np.concatenate([x[6 * pw : 6 * pw + 6], x[6 * gw : 6 * gw + 6]])
 
-    def nonlinear_bearings(self, b: int, q: np.ndarray, qdot: np.ndarray, t: float):
-        """Bearing model: the short-bearing film force (N) and its tangents."""
+    @property
+    def nonlinear_bearings(self) -> FilmBearings:
+        """Bearing model: the short-bearing film force and its exact tangents."""
         p = self.params
-        s = film_force(p.bearings[b], q[0], q[1], qdot[0], qdot[1], p.bearing_speed(b))
-        return (
-            np.array([s.fx, s.fy]),
-            np.array([[s.kxx, s.kxy], [s.kyx, s.kyy]]),
-            np.array([[s.cxx, s.cxy], [s.cyx, s.cyy]]),
-        )
+        return FilmBearings(p.bearings, [p.bearing_speed(b) for b in range(N_BEARINGS)])
 
-    def linear_bearings(self, b: int, q: np.ndarray, qdot: np.ndarray, t: float):
+    @property
+    def linear_bearings(self) -> LinearBearings:
         """Bearing model: 8 constant coefficients about the static equilibrium."""
-        s = self.static.bearing_static[b]
-        q0 = np.array([s.x0, s.y0])
-        k, c = np.asarray(s.K), np.asarray(s.C)
-        return -self.static.loads[b] - k @ (q - q0) - c @ qdot, k, c
+        return LinearBearings(self.static.loads, self.static.bearing_static)
 
-    def interface_forces(self, mesh: MeshModel, mesh_offset: float, bearings: BearingModel):
+    def interface_forces(
+        self,
+        mesh: MeshModel,
+        mesh_offset: float,
+        bearings: BearingModel,
+        shift: np.ndarray | None = None,
+    ):
         """The interface force callback f(y, ẏ, t) for :class:`CondensedNewmark`.
 
         Mesh contact points are located from rigid-body kinematics (pinion
-        angle = speed·t) once per time instant and reused across iterations.
-        The returned callable also records the last total mesh force (N) in
-        its ``last`` dict.
+        angle = speed·t) once per time instant and reused across iterations
+        and calls. ``shift`` (10 × 10) adds L·y to the force and L to its
+        tangent (the modal form's linearised interface stiffness). The
+        returned callable records the last total mesh force (N) in its
+        ``last`` dict.
         """
         speed = self.params.speed
         cache: dict = {"t": None, "points": None}
         last: dict = {}
+        rows = 2 + np.repeat(2 * np.arange(N_BEARINGS), 4) + np.tile([0, 0, 1, 1], N_BEARINGS)
+        cols = 2 + np.repeat(2 * np.arange(N_BEARINGS), 4) + np.tile([0, 1, 0, 1], N_BEARINGS)
+        base = np.zeros((N_INTERFACE, N_INTERFACE)) if shift is None else np.array(shift, float)
 
         def force(y: np.ndarray, ydot: np.ndarray, t: float):
             if cache["t"] != t:
                 cache["t"], cache["points"] = t, mesh.contact_points(speed * t)
-            f = np.zeros(N_INTERFACE)
-            dfdy = np.zeros((N_INTERFACE, N_INTERFACE))
-            dfdv = np.zeros((N_INTERFACE, N_INTERFACE))
             m = mesh.forces(cache["points"], y[0] - mesh_offset, y[1])
+            fb, kb, cb = bearings.evaluate(
+                y[2:].reshape(N_BEARINGS, 2), ydot[2:].reshape(N_BEARINGS, 2), t
+            )
+            f = np.empty(N_INTERFACE)
             f[0], f[1] = m.q0_force, m.q1_force
-            dfdy[:2, :2] = -m.tangent
+            f[2:] = fb.ravel()
+            dfdy = base.copy()
+            dfdy[:2, :2] -= m.tangent
+            dfdy[rows, cols] -= kb.ravel()
+            dfdv = np.zeros((N_INTERFACE, N_INTERFACE))
+            dfdv[rows, cols] = -cb.ravel()
+            if shift is not None:
+                f += shift @ y
             last["mesh_force"] = m.normal_force
-            for b in range(N_BEARINGS):
-                i = 2 + 2 * b
-                fb, kb, cb = bearings(b, y[i : i + 2], ydot[i : i + 2], t)
-                f[i : i + 2] = fb
-                dfdy[i : i + 2, i : i + 2] = -kb
-                dfdv[i : i + 2, i : i + 2] = -cb
             return f, dfdy, dfdv
 
         force.last = last  # type: ignore[attr-defined]
