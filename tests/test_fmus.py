@@ -343,7 +343,9 @@ def test_fmus_import_their_bundled_cosim_copy(fmus, tmp_path):
             res = simulate_fmu(fmu, stop_time=stop)
             assert len(res) >= 3
             files.append(sys.modules["cosim"].__file__)
-        print(json.dumps(files))
+        print(json.dumps(files), flush=True)
+        import os
+        os._exit(0)  # skip interpreter teardown: pythonfmu can abort there (its issue #228)
         """
     )
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
