@@ -30,6 +30,9 @@ demo: $(STAMP)
 	$(BIN)/cosim run --engine monolithic --bearing linear --out $(OUT)/paper-linear --plot
 	@echo "demo results and plots in $(OUT)/"
 
+fmus: $(STAMP)
+	$(BIN)/python -m cosim.fmi.build --out build/fmus
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
 
