@@ -139,6 +139,8 @@ class GearShaftStructure(Fmi2Slave):
             out = self._started().outputs
             if name in ("mesh_force", "transmission_error"):
                 return getattr(out, name)
+            if name == "static_mesh_force_max":
+                return self._model.quasi_static_mesh_force_max()
             wheel, axis = name.split("_")
             return float(out.wheel_motion[0 if wheel == "pinion" else 1, "xy".index(axis)])
 

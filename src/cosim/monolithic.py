@@ -20,14 +20,6 @@ from cosim.physics.structure import GearShaftModel, SystemParameters
 BEARING_MODELS = ("nonlinear", "linear")
 
 
-def static_mesh_force_max(model: GearShaftModel) -> float:
-    """Max quasi-static mesh force (N) over one mesh period, sampled at the time steps."""
-    p = model.params
-    times = np.arange(p.steps_per_mesh_period) * p.time_step
-    forces, _ = model.quasi_static(times)
-    return float(forces.max())
-
-
 def simulate(
     params: SystemParameters,
     out_dir: Path,
@@ -61,7 +53,7 @@ def simulate(
         steps,
         params.steps_per_mesh_period * params.gear.teeth_pinion,
         np.array([b.clearance for b in params.bearings]),
-        static_mesh_force_max(model),
+        model.quasi_static_mesh_force_max(),
     )
     extra = {"engine": "monolithic", "bearing": bearing, "periods": periods}
     try:
@@ -89,4 +81,4 @@ def revolutions(params: SystemParameters, periods: int) -> float:
     return periods / params.gear.teeth_pinion
 
 
-__all__ = ["simulate", "static_mesh_force_max", "BEARING_MODELS"]
+__all__ = ["simulate", "BEARING_MODELS"]

@@ -210,6 +210,28 @@ def build_all(out_dir: Path | str = DEFAULT_OUT, validate: bool = True) -> list[
     return [build_fmu(name, Path(out_dir), validate) for name in FMU_SCRIPTS]
 
 
+def _newest_source() -> float:
+    sources = [*(_PACKAGE_DIR.rglob("*.py")), *(fmus_dir().glob("*.py"))]
+    return max(p.stat().st_mtime for p in sources)
+
+
+def ensure_built(out_dir: Path | str | None = None) -> dict[str, Path]:
+    """Paths of the built FMUs, (re)building those missing or older than the sources.
+
+    Args:
+        out_dir: default ``<repo>/build/fmus``.
+    """
+    out = Path(out_dir) if out_dir is not None else _REPO_ROOT / DEFAULT_OUT
+    newest = _newest_source()
+    paths = {}
+    for name in FMU_SCRIPTS:
+        path = out / f"{name}.fmu"
+        if not path.exists() or path.stat().st_mtime < newest:
+            path = build_fmu(name, out).path
+        paths[name] = path
+    return paths
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``cosim build`` / ``python -m cosim.fmi.build``."""
     parser.add_argument(

@@ -177,7 +177,9 @@ STRUCTURE_OUTPUTS = (
     ("pinion_y", "m", "pinion wheel node displacement y"),
     ("gear_x", "m", "gear wheel node displacement x"),
     ("gear_y", "m", "gear wheel node displacement y"),
-)
+    ("static_mesh_force_max", "N",
+     "max quasi-static mesh force over a mesh period (reference of the dynamic factor R)"),
+)  # fmt: skip
 
 
 __all__ = [

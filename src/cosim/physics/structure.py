@@ -639,6 +639,15 @@ class GearShaftModel:
             out_te[i] = y[0] - st.mesh_offset
         return out_f, out_te
 
+    def quasi_static_mesh_force_max(self) -> float:
+        """Max quasi-static mesh force (N) over one mesh period, sampled at the
+        time steps: the reference of the dynamic tooth load factor R."""
+        if not hasattr(self, "_qs_max"):
+            p = self.params
+            forces, _ = self.quasi_static(np.arange(p.steps_per_mesh_period) * p.time_step)
+            self._qs_max = float(forces.max())
+        return self._qs_max
+
     # -- modal damping ---------------------------------------------------------
 
     def linear_interface_stiffness(self, mesh=None, statics=None) -> np.ndarray:
