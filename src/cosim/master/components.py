@@ -75,6 +75,9 @@ class PhysicsStructure:
     def set_state(self, state):
         self.stepper.set_state(state)
 
+    def release_state(self, state):
+        """Nothing to free in-process."""
+
     def set_bearing_inputs(self, force, stiffness, damping, point):
         self.inputs = BearingLinearisation(
             force.copy(), stiffness.copy(), damping.copy(), point[:, :2].copy(), point[:, 2:].copy()

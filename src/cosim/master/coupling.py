@@ -30,6 +30,7 @@ class Coupling:
     uses_tangents = False
     iterative = True
     predictor_order = 2  # extrapolation order of the interface predictor
+    max_iterations = 100  # per step, before the master cuts the step
 
     def start_step(self) -> None:
         """Forget what belongs to the previous time step (if anything)."""
@@ -44,6 +45,7 @@ class Newton(Coupling):
 
     name = "newton"
     uses_tangents = True
+    max_iterations = 25
 
     def update(self, u, u_out):
         return u_out.copy()

@@ -68,7 +68,8 @@ class CoSimulation:
         clearances: radial clearance of each bearing (m); speeds: shaft speed
             at each bearing (rad/s) — both only scale the convergence criteria.
         tolerance: relative interface tolerance.
-        max_iterations: iterations per step before the step is cut.
+        max_iterations: iterations per step before the step is cut
+            (default: the coupling's own).
         max_halvings: step cuts before the run fails.
     """
 
@@ -80,7 +81,7 @@ class CoSimulation:
         clearances: np.ndarray,
         speeds: np.ndarray,
         tolerance: float = 1e-9,
-        max_iterations: int = 25,
+        max_iterations: int | None = None,
         max_halvings: int = 4,
         predictor: Predictor | None = None,
     ) -> None:
@@ -88,11 +89,12 @@ class CoSimulation:
         self.clearances = np.asarray(clearances, float)
         self.speeds = np.abs(np.asarray(speeds, float))
         self.tolerance = tolerance
-        self.max_iterations = max_iterations
+        self.max_iterations = max_iterations or coupling.max_iterations
         self.max_halvings = max_halvings
         self.predictor = predictor or Predictor(order=coupling.predictor_order)
         self.stats = MasterStatistics()
         self.last_forces = np.zeros((N_BEARINGS, 2))
+        self.last_iterations = 0
         self.predictor.reset(self.structure.interface_outputs().ravel())
 
     # -- one evaluation of every bearing --------------------------------------
@@ -158,6 +160,14 @@ class CoSimulation:
         when the interface does not converge in ``max_iterations``.
         """
         saved = self.structure.get_state()
+        try:
+            return self._iterate(saved, t, h)
+        finally:
+            release = getattr(self.structure, "release_state", None)
+            if release is not None:
+                release(saved)
+
+    def _iterate(self, saved, t: float, h: float) -> int:
         criterion = self.criterion(h)
         u = self.predictor.predict(h).reshape(N_BEARINGS, 4)
         self.coupling.start_step()
@@ -175,9 +185,19 @@ class CoSimulation:
                 evals_out = None
                 measure = criterion.measure((u_out - u).ravel()) / self.tolerance
             if measure <= 1.0:
-                self.last_forces = evals[0]
+                # The film forces at the accepted motion where known (Newton),
+                # else those the structure was given.
+                self.last_forces = evals[0] if evals_out is None else evals_out[0]
                 return iteration
-            u_next = self.coupling.update(u.ravel(), u_out.ravel()).reshape(N_BEARINGS, 4)
+            if self.coupling.uses_tangents:  # Newton: the answer is the update
+                u_next = u_out
+            else:
+                # Scaled by the criterion (positions / C, velocities / (2C/h)):
+                # unscaled, velocities would dominate Aitken's and IQN-ILS's
+                # inner products.
+                scale = criterion.scales
+                proposal = self.coupling.update(u.ravel() / scale, u_out.ravel() / scale)
+                u_next = (proposal * scale).reshape(N_BEARINGS, 4)
             u_next = self._inside_clearance(u, u_next)
             reuse = evals_out is not None and np.array_equal(u_next, u_out)
             evals = evals_out if reuse else self._evaluate(u_next)
@@ -207,6 +227,7 @@ class CoSimulation:
         """One accepted step of the run; returns the interface motion (4, 4)."""
         t0 = time.perf_counter()
         iterations = self.advance(t, h)
+        self.last_iterations = iterations
         u = self.structure.interface_outputs()
         self.predictor.accept(u.ravel(), h)
         s = self.stats

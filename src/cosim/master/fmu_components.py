@@ -1,0 +1,178 @@
+"""FMU-backed components for the master, driven through fmpy.
+
+Each instance moves all its values in one setReal / getReal call and counts
+its FMI calls. A failing FMI call becomes a :class:`CosimError` naming the
+component and the call.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from cosim.errors import CosimError, InputError
+
+N_BEARINGS = 4
+BEARING_INPUTS = ("x", "y", "vx", "vy")
+BEARING_OUTPUTS = ("Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy")
+STRUCTURE_BEARING_INPUTS = (*BEARING_OUTPUTS, "x_eval", "y_eval", "vx_eval", "vy_eval")
+STRUCTURE_BEARING_OUTPUTS = ("x", "y", "vx", "vy")
+
+
+class FMUInstance:
+    """One instantiated and initialised FMI 2.0 co-simulation FMU.
+
+    Args:
+        path: the .fmu file. name: instance name (used in messages).
+        parameters: start values (variable name → value) set before initialisation.
+        start_time: s.
+    """
+
+    def __init__(self, path: Path, name: str, parameters: dict | None = None, start_time=0.0):
+        self.name = name
+        self.path = Path(path)
+        self.md = read_model_description(str(self.path))
+        if self.md.coSimulation is None:
+            raise InputError(f"{self.path}: {name} is not a co-simulation FMU")
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.unzipdir = extract(str(self.path))
+        self.calls = 0
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.unzipdir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self._call("instantiate")
+        self.set_start_values(parameters or {})
+        self._call("setupExperiment", startTime=start_time)
+        self._call("enterInitializationMode")
+        self._call("exitInitializationMode")
+
+    def _call(self, method: str, *args, **kwargs):
+        self.calls += 1
+        try:
+            return getattr(self.fmu, method)(*args, **kwargs)
+        except Exception as err:  # fmpy raises FMICallException and friends
+            raise CosimError(f"FMU {self.name} ({self.path.name}): {method} failed: {err}") from err
+
+    def variable(self, name: str):
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise InputError(
+                f"FMU {self.name} ({self.path.name}) has no variable {name!r}"
+            ) from None
+
+    def set_start_values(self, values: dict) -> None:
+        """Set parameter / input start values by name, with their FMI types."""
+        for key, value in values.items():
+            var = self.variable(key)
+            vr = [var.valueReference]
+            if var.type == "Real":
+                self._call("setReal", vr, [float(value)])
+            elif var.type in ("Integer", "Enumeration"):
+                self._call("setInteger", vr, [int(value)])
+            elif var.type == "Boolean":
+                self._call("setBoolean", vr, [bool(value) and str(value).lower() != "false"])
+            else:
+                self._call("setString", vr, [str(value)])
+
+    def value(self, name: str) -> float | int | bool | str:
+        """The current value of one variable, read with its FMI type."""
+        var = self.variable(name)
+        getter = {"Real": "getReal", "Integer": "getInteger", "Enumeration": "getInteger",
+                  "Boolean": "getBoolean", "String": "getString"}[var.type]  # fmt: skip
+        return self._call(getter, [var.valueReference])[0]
+
+    def refs(self, names) -> list[int]:
+        return [self.variable(n).valueReference for n in names]
+
+    def get(self, refs: list[int]) -> np.ndarray:
+        return np.array(self._call("getReal", refs))
+
+    def set(self, refs: list[int], values) -> None:
+        self._call("setReal", refs, [float(v) for v in values])
+
+    def close(self) -> None:
+        try:
+            self.fmu.terminate()
+            self.fmu.freeInstance()
+        finally:
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+
+class FMUBearing:
+    """A bearing FMU (ShortJournalBearing, LinearJournalBearing or a user's own
+    with the same ports) as a master component."""
+
+    def __init__(self, instance: FMUInstance) -> None:
+        self.instance = instance
+        self._in = instance.refs(BEARING_INPUTS)
+        self._out = instance.refs(BEARING_OUTPUTS)
+
+    def evaluate(self, u):
+        self.instance.set(self._in, u)
+        out = self.instance.get(self._out)
+        if not np.all(np.isfinite(out)):
+            bad = [n for n, v in zip(BEARING_OUTPUTS, out, strict=True) if not np.isfinite(v)]
+            raise CosimError(
+                f"FMU {self.instance.name} returned non-finite {', '.join(bad)} at "
+                f"(x, y, vx, vy) = {tuple(float(v) for v in u)}"
+            )
+        return out[:2], out[2:6].reshape(2, 2), out[6:10].reshape(2, 2)
+
+
+class FMUStructure:
+    """The GearShaftStructure FMU (or one with its ports) as a master component."""
+
+    def __init__(self, instance: FMUInstance) -> None:
+        self.instance = instance
+        self._in = instance.refs(
+            [f"b{b + 1}_{f}" for b in range(N_BEARINGS) for f in STRUCTURE_BEARING_INPUTS]
+        )
+        self._out = instance.refs(
+            [f"b{b + 1}_{f}" for b in range(N_BEARINGS) for f in STRUCTURE_BEARING_OUTPUTS]
+        )
+        self._monitors = instance.refs(["mesh_force", "transmission_error"])
+
+    def get_state(self):
+        return self.instance._call("getFMUstate")
+
+    def set_state(self, state) -> None:
+        self.instance._call("setFMUstate", state)
+
+    def release_state(self, state) -> None:
+        self.instance._call("freeFMUstate", state)
+
+    def set_bearing_inputs(self, force, stiffness, damping, point) -> None:
+        values = np.hstack(
+            [force, stiffness.reshape(N_BEARINGS, 4), damping.reshape(N_BEARINGS, 4), point]
+        )
+        self.instance.set(self._in, values.ravel())
+
+    def do_step(self, t: float, h: float) -> None:
+        ok = self.instance._call("doStep", currentCommunicationPoint=t, communicationStepSize=h)
+        if ok not in (None, 0):  # fmpy returns the status (0 = fmi2OK) or raises
+            raise CosimError(f"FMU {self.instance.name}: doStep at t = {t:.6g} s returned {ok}")
+
+    def interface_outputs(self) -> np.ndarray:
+        out = self.instance.get(self._out).reshape(N_BEARINGS, 4)
+        if not np.all(np.isfinite(out)):
+            raise CosimError(f"FMU {self.instance.name} returned non-finite journal motion")
+        return out
+
+    def monitors(self) -> tuple[float, float]:
+        mesh_force, te = self.instance.get(self._monitors)
+        return float(mesh_force), float(te)
+
+    def static_bearing_forces(self) -> np.ndarray:
+        """The bearing-force inputs at their start (static) values, (4, 2) N."""
+        refs = self.instance.refs(
+            [f"b{b + 1}_{f}" for b in range(N_BEARINGS) for f in ("Fx", "Fy")]
+        )
+        return self.instance.get(refs).reshape(N_BEARINGS, 2)

@@ -1,0 +1,100 @@
+"""The co-simulation master with in-process components (the FMU runs are in
+test_cosimulation.py): every coupling against the monolithic reference."""
+
+import numpy as np
+import pytest
+
+from cosim.errors import InputError
+from cosim.master.components import PhysicsStructure, physics_bearings
+from cosim.master.convergence import Predictor, ScaledCriterion
+from cosim.master.coupling import COUPLINGS, make_coupling
+from cosim.master.master import CoSimulation
+from cosim.physics.dynamics import StructureStepper
+from cosim.physics.structure import GearShaftModel, SystemParameters
+
+
+@pytest.fixture(scope="module")
+def model():
+    return GearShaftModel(SystemParameters())
+
+
+@pytest.fixture(scope="module")
+def reference(model):
+    """Monolithic journal positions (4, 2) for the first 160 steps."""
+    stepper = StructureStepper(model)
+    stepper.start(model.nonlinear_bearings)
+    return np.array([stepper.step(model.nonlinear_bearings).position for _ in range(160)])
+
+
+def run_master(model, name, steps):
+    p = model.params
+    master = CoSimulation(
+        PhysicsStructure(model), physics_bearings(model), make_coupling(name),
+        [b.clearance for b in p.bearings], [p.bearing_speed(b) for b in range(4)],
+    )  # fmt: skip
+    out = [master.step(k * p.time_step, p.time_step)[:, :2] for k in range(steps)]
+    return np.array(out), master
+
+
+def error_over_clearance(model, positions, reference):
+    clearance = np.array([b.clearance for b in model.params.bearings])[None, :, None]
+    n = len(positions)
+    return float(np.max(np.abs(positions - reference[:n]) / clearance))
+
+
+def test_newton_coupling_reproduces_the_monolithic_solver(model, reference):
+    positions, master = run_master(model, "newton", 160)
+    assert error_over_clearance(model, positions, reference) < 1e-7
+    stats = master.stats.as_dict()
+    assert stats["coupling_iterations_mean"] <= 3.0
+    assert stats["rejected_steps"] == 0
+    # The journals did move: the comparison is not trivial.
+    assert np.ptp(reference[:, 0, 0]) > 1e-2 * 150e-6
+
+
+@pytest.mark.parametrize("name", ["iqn-ils", "aitken"])
+def test_fixed_point_couplings_converge_to_the_same_answer(model, reference, name):
+    positions, master = run_master(model, name, 48)
+    assert error_over_clearance(model, positions, reference) < 1e-5
+    assert master.stats.as_dict()["coupling_iterations_mean"] > 2  # they do iterate
+
+
+def test_explicit_scheme_is_stable_but_less_accurate_than_newton(model, reference):
+    explicit, _ = run_master(model, "explicit", 160)
+    newton, _ = run_master(model, "newton", 160)
+    e_explicit = error_over_clearance(model, explicit, reference)
+    e_newton = error_over_clearance(model, newton, reference)
+    assert e_explicit < 0.05  # stable: the tangents make it linearly implicit
+    assert e_explicit > 100 * e_newton
+
+
+def test_iqn_ils_needs_fewer_iterations_than_aitken(model):
+    _, iqn = run_master(model, "iqn-ils", 32)
+    _, aitken = run_master(model, "aitken", 32)
+    assert iqn.stats.iterations < aitken.stats.iterations
+
+
+def test_unknown_coupling_is_rejected_with_the_valid_names():
+    with pytest.raises(InputError, match="newton"):
+        make_coupling("gauss-seidel")
+    assert set(COUPLINGS) == {"newton", "aitken", "iqn-ils", "explicit"}
+
+
+def test_scaled_criterion_measures_relative_to_the_scales():
+    crit = ScaledCriterion(np.array([1e-4, 1e-2]), tolerance=1e-6)
+    assert crit.measure(np.array([1e-10, 0.0])) == pytest.approx(1e-6)
+    assert crit.converged(np.array([5e-11, 5e-9]))
+    assert not crit.converged(np.array([0.0, 2e-8]))
+
+
+def test_predictor_extrapolates_polynomials_exactly_to_its_order():
+    pred = Predictor(order=2)
+    pred.reset(np.array([0.0]))
+    for k in (1, 2):
+        pred.accept(np.array([float(k * k)]), 1.0)
+    assert pred.predict(1.0)[0] == pytest.approx(9.0)  # quadratic: exact
+    lin = Predictor(order=1)
+    lin.reset(np.array([1.0]))
+    lin.accept(np.array([3.0]), 0.5)
+    assert lin.predict(0.5)[0] == pytest.approx(5.0)
+    assert lin.predict(0.25)[0] == pytest.approx(3.0)  # step change: hold the last value
