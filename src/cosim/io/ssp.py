@@ -1,0 +1,1060 @@
+"""SSP 1.0 systems: load (safely) an .ssp archive or a bare .ssd, pack the paper's systems.
+
+:func:`load_system` turns a System Structure Package into a :class:`SystemSpec`
+a co-simulation master can run: the FMU of every component, its
+modelDescription, the parameter values the SSD/SSV ``ParameterBindings``
+give it (fmpy's ``simulate_ssp`` ignores them, so they are applied here), the
+connections and the default experiment. Everything is checked before it is
+returned, and every problem raises :class:`cosim.errors.InputError` naming the
+file, the element and the connector.
+
+Archives from untrusted sources are handled defensively: entries with
+absolute paths, ``..`` parts, backslashes, symbolic links or other special
+files, encryption, unsupported compression, too many entries or too many
+uncompressed bytes are refused before anything is written, and extraction
+stops if an entry inflates beyond its declared size. Every XML file (SSD,
+SSV, each FMU's modelDescription.xml) is parsed once with defusedxml before
+lxml (through fmpy) sees it, so entity-expansion ("billion laughs") and
+external-entity documents are refused with a clear message.
+
+Supported subset of SSP 1.0: one flat System of FMU components (FMI 2.0
+co-simulation); ParameterBindings on the system and on components, from
+.ssv files or inline ParameterValues, with ``prefix``; bindings at the system
+level take precedence over component-level ones, later bindings over earlier
+ones (SSP 1.0 §5.3.3). Not supported (refused with a message): nested systems,
+signal dictionaries, parameter mappings (.ssm), connection transformations,
+``sourceBase="component"``, non-relative source URIs.
+
+The step size is not part of the SSP 1.0 DefaultExperiment; it is read from
+an annotation of type :data:`STEP_ANNOTATION` on it::
+
+    <ssd:DefaultExperiment startTime="0.0" stopTime="0.088">
+      <ssd:Annotations>
+        <ssc:Annotation type="org.cosim.FixedStepMaster">
+          <cosim:FixedStepMaster xmlns:cosim="urn:cosim:ssp:annotations:1" stepSize="1.08e-05"/>
+        </ssc:Annotation>
+      </ssd:Annotations>
+    </ssd:DefaultExperiment>
+
+``python -m cosim.io.ssp [--fmus DIR] [--out DIR]`` packs the paper's two
+systems (``ssp/paper_nonlinear.ssd``, ``ssp/paper_linear.ssd``) with the
+built FMUs into ``DIR/paper_nonlinear.ssp`` and ``DIR/paper_linear.ssp``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import atexit
+import contextlib
+import difflib
+import io
+import os
+import shutil
+import stat
+import sys
+import tempfile
+import zipfile
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath, PureWindowsPath
+from urllib.parse import unquote, urlsplit
+from xml.etree.ElementTree import Element, ParseError
+
+from defusedxml import DefusedXmlException
+from defusedxml.ElementTree import fromstring
+from fmpy.model_description import ModelDescription
+
+from cosim.errors import CosimError, InputError
+
+_REPO_ROOT = Path(__file__).resolve().parents[3]
+
+#: Folder of the paper's .ssd/.ssv sources in a source checkout.
+SSP_SOURCES = _REPO_ROOT / "ssp"
+#: Name of the default SSD at the root of an SSP archive (SSP 1.0 §3).
+SSD_NAME = "SystemStructure.ssd"
+#: Default limit on the total uncompressed size of an archive (bytes).
+MAX_BYTES = 1 << 30
+#: Default limit on the number of entries of an archive.
+MAX_ENTRIES = 10_000
+#: Limit on one XML document (SSD, SSV, modelDescription.xml), bytes.
+MAX_XML_BYTES = 64 << 20
+#: Annotation type on the DefaultExperiment carrying the fixed communication step.
+STEP_ANNOTATION = "org.cosim.FixedStepMaster"
+#: The paper's bearing variants: variant → bearing FMU.
+PAPER_BEARINGS = {"nonlinear": "ShortJournalBearing", "linear": "LinearJournalBearing"}
+
+_FMU_TYPE = "application/x-fmu-sharedlibrary"
+_PARAMETER_SET_TYPE = "application/x-ssp-parameter-set"
+_NS = {
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+}
+_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
+
+Value = float | int | bool | str
+
+
+@dataclass
+class ComponentSpec:
+    """One FMU component of a system.
+
+    Attributes:
+        name: component name in the SSD (e.g. ``"bearing1"``).
+        fmu: path of the FMU file (inside the extraction folder for an archive).
+        model_description: the FMU's modelDescription (fmpy).
+        parameters: FMU variable name → value the ParameterBindings give it
+            (SI units as declared by the FMU variable; only bound variables).
+    """
+
+    name: str
+    fmu: Path
+    model_description: ModelDescription
+    parameters: dict[str, Value] = field(default_factory=dict)
+
+
+@dataclass
+class ConnectionSpec:
+    """A connection in data-flow order: start (an output) → end (an input).
+
+    An element of ``None`` names a connector of the system itself.
+    """
+
+    start_element: str | None
+    start_connector: str
+    end_element: str | None
+    end_connector: str
+
+
+@dataclass
+class SystemSpec:
+    """A checked, parameterised system ready for a co-simulation master.
+
+    Attributes:
+        path: the .ssp or .ssd file it was loaded from.
+        name: the SSD's name (``SystemStructureDescription/@name``).
+        components: component name → :class:`ComponentSpec`, in SSD order.
+        connections: all connections, data-flow order.
+        start_time: DefaultExperiment start time (s), 0 when not given.
+        stop_time: DefaultExperiment stop time (s), None when not given.
+        step_size: fixed communication step (s) from the :data:`STEP_ANNOTATION`
+            annotation, None when not given.
+    """
+
+    path: Path
+    name: str
+    components: dict[str, ComponentSpec]
+    connections: list[ConnectionSpec]
+    start_time: float
+    stop_time: float | None
+    step_size: float | None
+
+
+# -- small helpers -----------------------------------------------------------
+
+
+def _choices(names: Sequence[str], wanted: str | None = None, limit: int = 24) -> str:
+    """``valid: a, b, c`` when short, else the close matches of ``wanted``."""
+    names = list(names)
+    if not names:
+        return "there is none"
+    if len(names) <= limit:
+        return "valid: " + ", ".join(names)
+    close = difflib.get_close_matches(wanted or "", names, n=5, cutoff=0.5)
+    if close:
+        return f"did you mean {', '.join(close)}? ({len(names)} candidates)"
+    return f"{len(names)} candidates, e.g. {', '.join(names[:8])}"
+
+
+def _local(tag: str) -> str:
+    return tag.rpartition("}")[2]
+
+
+def _parse_xml(data: bytes, label: str) -> Element:
+    """Parse untrusted XML with defusedxml; entity tricks become an InputError."""
+    if len(data) > MAX_XML_BYTES:
+        raise InputError(
+            f"{label}: XML document of {len(data)} bytes exceeds the limit of {MAX_XML_BYTES}"
+        )
+    try:
+        return fromstring(data)
+    except DefusedXmlException as err:
+        raise InputError(
+            f"{label}: refused: the XML declares entities or a DTD ({err}); SSP files "
+            "need neither, and entity expansion can exhaust memory (billion laughs attack)"
+        ) from None
+    except ParseError as err:
+        raise InputError(f"{label}: not well-formed XML: {err}") from None
+
+
+def _is_windows_absolute(name: str) -> bool:
+    win = PureWindowsPath(name)
+    return bool(win.drive or win.root)
+
+
+# -- safe extraction -----------------------------------------------------------
+
+
+def _check_entries(archive: Path, zf: zipfile.ZipFile, max_bytes: int, max_entries: int) -> None:
+    """Refuse an archive with a dangerous or oversized entry (before extracting)."""
+    infos = zf.infolist()
+    if len(infos) > max_entries:
+        raise InputError(
+            f"{archive}: {len(infos)} entries exceed the limit of {max_entries} "
+            f"(entry {infos[max_entries].filename!r} is the first one over it)"
+        )
+    total = 0
+    seen: set[str] = set()
+    for info in infos:
+        name = info.filename
+        where = f"{archive}: entry {name!r}"
+        if "\x00" in name or "\\" in name:
+            raise InputError(f"{where}: a NUL or backslash in an entry name is not allowed")
+        if name.startswith("/") or _is_windows_absolute(name):
+            raise InputError(f"{where}: absolute paths are not allowed in an SSP archive")
+        parts = PurePosixPath(name).parts
+        if ".." in parts:
+            raise InputError(f"{where}: '..' in an entry path is not allowed (zip slip)")
+        mode = info.external_attr >> 16
+        if info.create_system == 3 and stat.S_IFMT(mode):
+            if stat.S_ISLNK(mode):
+                raise InputError(f"{where}: symbolic links are not allowed in an SSP archive")
+            if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+                raise InputError(f"{where}: only regular files and folders are allowed")
+        if info.flag_bits & 0x1:
+            raise InputError(f"{where}: encrypted entries are not allowed (SSP 1.0 §3)")
+        if info.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
+            raise InputError(
+                f"{where}: compression method {info.compress_type} is not allowed "
+                "(SSP 1.0: 0 = stored or 8 = deflated)"
+            )
+        key = name.rstrip("/")
+        if key in seen:
+            raise InputError(f"{where}: duplicate entry")
+        seen.add(key)
+        total += info.file_size
+        if total > max_bytes:
+            raise InputError(
+                f"{where}: the archive's uncompressed size passes the limit of {max_bytes} "
+                f"bytes here ({info.file_size} bytes declared for this entry, {total} in "
+                "total): refused as a possible zip bomb"
+            )
+
+
+def _extract(archive: Path, dest: Path, max_bytes: int, max_entries: int) -> None:
+    """Extract ``archive`` into ``dest`` after :func:`_check_entries`.
+
+    Every target must resolve inside ``dest`` (this also defeats symlinks
+    already present in ``dest``); an entry that inflates beyond its declared
+    size, or beyond ``max_bytes`` in total, stops the extraction.
+    """
+    try:
+        zf = zipfile.ZipFile(archive)
+    except (zipfile.BadZipFile, OSError) as err:
+        raise InputError(f"{archive}: not a readable zip archive (.ssp): {err}") from None
+    with zf:
+        _check_entries(archive, zf, max_bytes, max_entries)
+        root = dest.resolve()
+        root.mkdir(parents=True, exist_ok=True)
+        written = 0
+        for info in zf.infolist():
+            where = f"{archive}: entry {info.filename!r}"
+            target = (root / info.filename).resolve()
+            if target != root and root not in target.parents:
+                raise InputError(f"{where}: resolves outside the extraction folder {root}")
+            if info.is_dir():
+                target.mkdir(parents=True, exist_ok=True)
+                continue
+            target.parent.mkdir(parents=True, exist_ok=True)
+            left = info.file_size
+            try:
+                with zf.open(info) as src, open(target, "wb") as dst:
+                    while chunk := src.read(1 << 20):
+                        left -= len(chunk)
+                        written += len(chunk)
+                        if left < 0 or written > max_bytes:
+                            raise InputError(
+                                f"{where}: inflates beyond its declared size of "
+                                f"{info.file_size} bytes: refused as a possible zip bomb"
+                            )
+                        dst.write(chunk)
+            except (zipfile.BadZipFile, OSError, EOFError) as err:
+                raise InputError(f"{where}: cannot be extracted: {err}") from None
+
+
+_TEMP_DIRS: list[str] = []
+
+
+@atexit.register
+def _remove_temp_dirs() -> None:  # pragma: no cover - runs at interpreter exit
+    for path in _TEMP_DIRS:
+        shutil.rmtree(path, ignore_errors=True)
+
+
+# -- reading the SSD -----------------------------------------------------------
+
+
+@dataclass
+class _Connector:
+    kind: str
+    type: str | None
+    unit: str | None
+
+
+def _connectors(element: Element) -> dict[str, _Connector]:
+    out: dict[str, _Connector] = {}
+    for c in element.findall("ssd:Connectors/ssd:Connector", _NS):
+        typ = next((t for t in c if _local(t.tag) in _TYPES), None)
+        out[c.get("name")] = _Connector(
+            c.get("kind"),
+            None if typ is None else _local(typ.tag),
+            None if typ is None else typ.get("unit"),
+        )
+    return out
+
+
+def _relative_source(source: str, label: str, what: str) -> str:
+    """The relative path of a source URI (percent-decoded), or an InputError."""
+    parts = urlsplit(source)
+    path = unquote(parts.path)
+    if (
+        parts.scheme
+        or parts.netloc
+        or parts.fragment
+        or parts.query
+        or path.startswith("/")
+        or _is_windows_absolute(path)
+        or not path
+    ):
+        raise InputError(
+            f"{label}: {what} source {source!r}: only relative URIs inside the package "
+            "are supported (e.g. resources/X.fmu)"
+        )
+    return path
+
+
+def _resolve(
+    rel: str, base: Path, search_path: Sequence[Path], confine: bool, label: str, what: str
+) -> Path:
+    """Find the file a relative source names: relative to ``base``, then by name in
+    ``search_path``; with ``confine`` it must lie inside ``base``."""
+    candidate = (base / rel).resolve()
+    if confine and base.resolve() not in candidate.parents:
+        raise InputError(f"{label}: {what} source {rel!r} points outside the package")
+    if candidate.is_file():
+        return candidate
+    for folder in search_path:
+        alt = Path(folder) / PurePosixPath(rel).name
+        if alt.is_file():
+            return alt.resolve()
+    looked = [str(base / rel)] + [str(Path(f) / PurePosixPath(rel).name) for f in search_path]
+    raise InputError(f"{label}: {what} source {rel!r} not found (looked for {', '.join(looked)})")
+
+
+def _guard_model_description(fmu: Path, label: str) -> None:
+    """Defused pre-parse of an FMU's modelDescription.xml (size-limited)."""
+    try:
+        with zipfile.ZipFile(fmu) as zf:
+            try:
+                info = zf.getinfo("modelDescription.xml")
+            except KeyError:
+                raise InputError(f"{label}: {fmu} has no modelDescription.xml") from None
+            if info.file_size > MAX_XML_BYTES:
+                raise InputError(
+                    f"{label}: {fmu}: modelDescription.xml declares {info.file_size} bytes, "
+                    f"above the limit of {MAX_XML_BYTES}"
+                )
+            data = zf.read(info)
+    except (zipfile.BadZipFile, OSError) as err:
+        raise InputError(f"{label}: {fmu} is not a readable FMU (zip): {err}") from None
+    _parse_xml(data, f"{fmu} (modelDescription.xml)")
+
+
+def _read_model_description(fmu: Path, label: str) -> ModelDescription:
+    from fmpy import read_model_description
+
+    _guard_model_description(fmu, label)
+    try:
+        md = read_model_description(str(fmu), validate=True)
+    except Exception as err:  # fmpy raises plain Exception / ValidationError
+        raise InputError(f"{label}: {fmu}: invalid modelDescription.xml: {err}") from None
+    if md.coSimulation is None:
+        raise InputError(f"{label}: {fmu} is not an FMI co-simulation FMU")
+    return md
+
+
+def _fmpy_parse(ssd_bytes: bytes, sources: dict[str, Path], label: str):
+    """Parse and schema-validate with fmpy.ssp.ssd from an in-memory package.
+
+    fmpy reads the SSD and its .ssv sources from a zip; the zip built here holds
+    exactly the (already defused) files, under the names the SSD uses.
+    """
+    from fmpy.ssp.ssd import read_ssd, read_ssv
+
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as zf:
+        zf.writestr(SSD_NAME, ssd_bytes)
+        for name, path in sources.items():
+            zf.writestr(name, path.read_bytes())
+    for name, path in sources.items():
+        try:
+            read_ssv(buffer, resource=name, validate=True)
+        except Exception as err:
+            msg = str(err).replace("Failed to validate SystemStructure.ssd:", "").strip()
+            raise InputError(
+                f"{path}: not a valid SSP 1.0 parameter set (.ssv, bound by {label}): {msg}"
+            ) from None
+    try:
+        return read_ssd(buffer, validate=True)
+    except Exception as err:
+        msg = str(err).replace("Failed to validate SystemStructure.ssd:", "").strip()
+        raise InputError(
+            f"{label}: not a valid SSP 1.0 System Structure Description: {msg}"
+        ) from None
+
+
+def _experiment(root: Element, label: str) -> tuple[float, float | None, float | None]:
+    exp = root.find("ssd:DefaultExperiment", _NS)
+    if exp is None:
+        return 0.0, None, None
+    start = float(exp.get("startTime", 0.0))
+    stop = exp.get("stopTime")
+    stop_time = None if stop is None else float(stop)
+    step = None
+    for ann in exp.findall("ssd:Annotations/ssc:Annotation", _NS):
+        if ann.get("type") == STEP_ANNOTATION:
+            for child in ann:
+                if child.get("stepSize") is not None:
+                    step = float(child.get("stepSize"))
+    if stop_time is not None and stop_time < start:
+        raise InputError(f"{label}: DefaultExperiment stopTime {stop} is before startTime {start}")
+    if step is not None and not step > 0:
+        raise InputError(f"{label}: {STEP_ANNOTATION} stepSize must be > 0 s, got {step}")
+    return start, stop_time, step
+
+
+# -- parameters ------------------------------------------------------------------
+
+
+def _convert(value: str, ssv_type: str, var, where: str) -> Value:
+    """An SSV value (string) as the Python value for the FMU variable ``var``."""
+    if ssv_type != var.type:
+        raise InputError(
+            f"{where}: type mismatch: the parameter set gives a {ssv_type}, "
+            f"the FMU variable is {var.type}"
+        )
+    if ssv_type == "Real":
+        out: Value = float(value)
+    elif ssv_type == "Integer":
+        out = int(value)
+    elif ssv_type == "Boolean":
+        out = value.strip() in ("true", "1")
+    elif ssv_type in ("String", "Enumeration"):
+        out = value
+    else:
+        raise InputError(f"{where}: parameters of type {ssv_type} are not supported")
+    if ssv_type in ("Real", "Integer"):
+        lo = None if var.min is None else float(var.min)
+        hi = None if var.max is None else float(var.max)
+        if (lo is not None and out < lo) or (hi is not None and out > hi):
+            raise InputError(f"{where}: value {out} outside the FMU's range [{lo}, {hi}]")
+    return out
+
+
+def _settable(var) -> bool:
+    """SSP 1.0 §5.3.3 for FMI 2.0: variability != constant and initial exact/approx."""
+    return var.variability != "constant" and var.initial in ("exact", "approx")
+
+
+class _Binder:
+    """Applies ParameterBindings to the components' FMU variables."""
+
+    def __init__(self, components: dict[str, ComponentSpec], strict: bool) -> None:
+        self.components = components
+        self.strict = strict
+        self.variables = {
+            name: {v.name: v for v in c.model_description.modelVariables}
+            for name, c in components.items()
+        }
+
+    def apply(self, binding, origin: str, label: str, component: str | None) -> None:
+        """Apply one fmpy ParameterBinding (on ``component``, or the system if None)."""
+        where_binding = f"{label}: ParameterBinding from {origin}"
+        if (binding.type or _PARAMETER_SET_TYPE) != _PARAMETER_SET_TYPE:
+            raise InputError(f"{where_binding}: unsupported type {binding.type!r}")
+        if binding.parameterMapping:
+            raise InputError(f"{where_binding}: parameter mappings (.ssm) are not supported")
+        prefix = binding.prefix or ""
+        for pset in binding.parameterValues:
+            for p in pset.parameters:
+                self._apply_one(prefix + p.name, p, origin, component)
+
+    def _apply_one(self, name: str, p, origin: str, component: str | None) -> None:
+        if component is not None:
+            targets = [(component, name)]
+        else:
+            targets = [
+                (c, name[len(c) + 1 :])
+                for c in self.components
+                if name.startswith(c + ".") and name[len(c) + 1 :] in self.variables[c]
+            ]
+        targets = [(c, v) for c, v in targets if v in self.variables[c]]
+        if not targets:
+            if not self.strict:
+                return  # SSP 1.0: a value that matches no parameter is ignored
+            if component is not None:
+                hint = _choices(sorted(self.variables[component]), name)
+                raise InputError(
+                    f"{origin}: parameter {name!r}: component {component!r} has no such "
+                    f"variable ({hint})"
+                )
+            head = name.partition(".")[0]
+            owners = [c for c in self.components if name.startswith(c + ".")]
+            if owners:
+                var = name[len(owners[0]) + 1 :]
+                hint = _choices(sorted(self.variables[owners[0]]), var)
+                raise InputError(
+                    f"{origin}: parameter {name!r}: component {owners[0]!r} has no variable "
+                    f"{var!r} ({hint})"
+                )
+            raise InputError(
+                f"{origin}: parameter {name!r} names no component variable: a system-level "
+                f"binding needs <component>.<variable> names or a prefix; no component "
+                f"{head!r} ({_choices(list(self.components))})"
+            )
+        for comp, var_name in targets:
+            var = self.variables[comp][var_name]
+            where = f"{origin}: parameter {name!r} (component {comp!r}, variable {var_name!r})"
+            if not _settable(var):
+                raise InputError(
+                    f"{where}: not settable before initialisation (causality {var.causality}, "
+                    f"variability {var.variability}, initial {var.initial})"
+                )
+            if p.type == "Real" and p.unit and var.unit and p.unit != var.unit:
+                raise InputError(
+                    f"{where}: unit {p.unit!r} differs from the FMU's {var.unit!r} "
+                    "(no unit conversion is done)"
+                )
+            try:
+                value = _convert(p.value, p.type, var, where)
+            except (TypeError, ValueError) as err:
+                if isinstance(err, InputError):
+                    raise
+                raise InputError(f"{where}: bad value {p.value!r}: {err}") from None
+            self.components[comp].parameters[var_name] = value
+
+
+# -- checks ----------------------------------------------------------------------
+
+
+def _check_connectors(
+    label: str, comp: ComponentSpec, declared: dict[str, _Connector]
+) -> dict[str, object]:
+    """Every declared connector exists in the FMU with the same kind and type."""
+    variables = {v.name: v for v in comp.model_description.modelVariables}
+    for name, conn in declared.items():
+        where = f"{label}: component {comp.name!r}, connector {name!r}"
+        var = variables.get(name)
+        if var is None:
+            raise InputError(
+                f"{where}: {comp.fmu.name} has no variable of that name "
+                f"({_choices(sorted(variables), name)})"
+            )
+        if conn.kind != var.causality:
+            raise InputError(
+                f"{where}: declared kind {conn.kind!r} but the FMU variable's causality is "
+                f"{var.causality!r}"
+            )
+        if conn.type is not None and conn.type != var.type:
+            raise InputError(
+                f"{where}: declared type {conn.type} but the FMU variable is {var.type}"
+            )
+        if conn.unit and var.unit and conn.unit != var.unit:
+            raise InputError(
+                f"{where}: declared unit {conn.unit!r} but the FMU variable's unit is {var.unit!r}"
+            )
+    return variables
+
+
+def _endpoint(
+    label: str,
+    element: str | None,
+    connector: str,
+    role: str,
+    components: dict[str, ComponentSpec],
+    declared: dict[str, dict[str, _Connector]],
+    system_connectors: dict[str, _Connector],
+) -> tuple[str, str | None, str]:
+    """(type, unit, display name) of one end of a connection, checked for its role."""
+    if element is None:
+        conn = system_connectors.get(connector)
+        shown = f"system connector {connector!r}"
+        if conn is None:
+            raise InputError(
+                f"{label}: connection {role}s at {shown}, which the system does not declare "
+                f"({_choices(sorted(system_connectors), connector)})"
+            )
+        wanted = ("input", "parameter") if role == "start" else ("output",)
+        if conn.kind not in wanted:
+            raise InputError(
+                f"{label}: connection {role}s at {shown} of kind {conn.kind!r}; "
+                f"a connection {role}s at a system {' or '.join(wanted)}"
+            )
+        return conn.type or "Real", conn.unit, shown
+    if element not in components:
+        raise InputError(
+            f"{label}: connection {role}s at unknown element {element!r} "
+            f"({_choices(list(components), element)})"
+        )
+    comp = components[element]
+    variables = {v.name: v for v in comp.model_description.modelVariables}
+    shown = f"{element}.{connector}"
+    wanted = "output" if role == "start" else "input"
+    valid = sorted(n for n, v in variables.items() if v.causality == wanted)
+    var = variables.get(connector)
+    if var is None:
+        raise InputError(
+            f"{label}: connection {role}s at {shown}: {comp.fmu.name} has no variable "
+            f"{connector!r} ({_choices(valid, connector)})"
+        )
+    if connector not in declared[element]:
+        raise InputError(
+            f"{label}: connection {role}s at {shown}, a connector component {element!r} "
+            "does not declare (add it to its Connectors with kind and type)"
+        )
+    if var.causality != wanted:
+        raise InputError(
+            f"{label}: connection {role}s at {shown}, which is {var.causality!r}: "
+            f"a connection runs from an output (start) to an input (end) "
+            f"({_choices(valid, connector)})"
+        )
+    return var.type, var.unit, shown
+
+
+def _check_connections(
+    label: str,
+    connections: list[ConnectionSpec],
+    components: dict[str, ComponentSpec],
+    declared: dict[str, dict[str, _Connector]],
+    system_connectors: dict[str, _Connector],
+) -> None:
+    fed: dict[tuple[str | None, str], str] = {}
+    for c in connections:
+        t0, u0, s0 = _endpoint(
+            label,
+            c.start_element,
+            c.start_connector,
+            "start",
+            components,
+            declared,
+            system_connectors,
+        )
+        t1, u1, s1 = _endpoint(
+            label, c.end_element, c.end_connector, "end", components, declared, system_connectors
+        )
+        if t0 != t1:
+            raise InputError(f"{label}: connection {s0} → {s1}: type mismatch ({t0} → {t1})")
+        if u0 and u1 and u0 != u1:
+            raise InputError(
+                f"{label}: connection {s0} → {s1}: unit mismatch ({u0} → {u1}; "
+                "no unit conversion is done)"
+            )
+        key = (c.end_element, c.end_connector)
+        if key in fed:
+            raise InputError(f"{label}: {s1} is fed by two connections (from {fed[key]} and {s0})")
+        fed[key] = s0
+
+
+# -- load ------------------------------------------------------------------------
+
+
+def load_system(
+    path: Path | str,
+    workdir: Path | str | None = None,
+    *,
+    search_path: Sequence[Path | str] = (),
+    max_bytes: int = MAX_BYTES,
+    max_entries: int = MAX_ENTRIES,
+    strict: bool = True,
+) -> SystemSpec:
+    """Load, check and parameterise an SSP 1.0 system.
+
+    Args:
+        path: an .ssp archive (``SystemStructure.ssd`` at its root) or a bare
+            .ssd file whose sources resolve relative to its folder.
+        workdir: folder the archive is extracted into (created; existing files
+            of the same names are overwritten). Default: a new temporary folder,
+            removed when the interpreter exits. Ignored for a bare .ssd.
+        search_path: bare .ssd only: folders searched by file name for a
+            component or parameter source missing relative to the .ssd, e.g.
+            ``["ssp", "build/fmus"]`` for the repository's ``ssp/*.ssd``.
+        max_bytes: limit on the archive's total uncompressed size (bytes).
+        max_entries: limit on the archive's number of entries.
+        strict: a bound parameter that matches no FMU variable is an error
+            (default); False ignores it, as SSP 1.0 §5.3.3 prescribes.
+
+    Returns:
+        The :class:`SystemSpec`: components with their FMU, modelDescription
+        and bound parameters (FMU variable name → value, SI units of the FMU),
+        connections in data-flow order, default experiment (s).
+
+    Raises:
+        InputError: missing or unsafe file, invalid XML or schema, an unknown
+            element/connector, a connection that does not run from an output to
+            an input of the same type, a connector whose kind or type differs
+            from the FMU, a parameter the FMU cannot take. The message names the
+            file, element and connector.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(
+            f"{path}: no such file (expected an .ssp archive or a bare .ssd file)"
+            if not path.exists()
+            else f"{path}: not a file (expected an .ssp archive or a bare .ssd file)"
+        )
+    if zipfile.is_zipfile(path):
+        if workdir is None:
+            dest = Path(tempfile.mkdtemp(prefix="cosim-ssp-"))
+            _TEMP_DIRS.append(str(dest))
+        else:
+            dest = Path(workdir)
+        _extract(path, dest, max_bytes, max_entries)
+        ssd_file = dest.resolve() / SSD_NAME
+        if not ssd_file.is_file():
+            with zipfile.ZipFile(path) as zf:
+                root_names = sorted(n for n in zf.namelist() if "/" not in n.rstrip("/"))
+            raise InputError(
+                f"{path}: no {SSD_NAME} at the archive root (SSP 1.0 §3); root entries: "
+                f"{', '.join(root_names) or 'none'}"
+            )
+        label = f"{path} ({SSD_NAME})"
+        confine, search = True, ()
+    elif path.suffix.lower() == ".ssp":
+        raise InputError(f"{path}: not a zip archive, so not an .ssp package")
+    else:
+        ssd_file = path.resolve()
+        label = str(path)
+        confine, search = False, tuple(Path(p) for p in search_path)
+    return _load_ssd(path, ssd_file, label, confine, search, strict)
+
+
+def _load_ssd(
+    path: Path, ssd_file: Path, label: str, confine: bool, search: Sequence[Path], strict: bool
+) -> SystemSpec:
+    base = ssd_file.parent
+    data = ssd_file.read_bytes()
+    root = _parse_xml(data, label)
+    if _local(root.tag) != "SystemStructureDescription":
+        raise InputError(f"{label}: root element is {_local(root.tag)!r}, not an SSD")
+    system = root.find("ssd:System", _NS)
+    if system is None:
+        raise InputError(f"{label}: no ssd:System element (is the namespace SSP1?)")
+    elements = system.find("ssd:Elements", _NS)
+    elements = [] if elements is None else list(elements)
+    for e in elements:
+        if _local(e.tag) != "Component":
+            raise InputError(
+                f"{label}: element {e.get('name')!r}: only FMU components are supported, "
+                f"not {_local(e.tag)} (nested systems, signal dictionaries)"
+            )
+
+    # parameter sources: defused pre-parse, then fmpy parses the same bytes
+    sources: dict[str, Path] = {}
+    for holder in [system, *elements]:
+        for b in holder.findall("ssd:ParameterBindings/ssd:ParameterBinding", _NS):
+            where = f"ParameterBinding of {holder.get('name')!r}"
+            if b.get("sourceBase", "SSD") != "SSD":
+                raise InputError(f"{label}: {where}: sourceBase='component' is not supported")
+            for m in b.findall("ssd:ParameterMapping", _NS):
+                raise InputError(
+                    f"{label}: {where}: parameter mappings are not supported"
+                    + (f" (source {m.get('source')!r})" if m.get("source") else "")
+                )
+            src = b.get("source")
+            if src is None or src in sources:
+                continue
+            rel = _relative_source(src, label, where)
+            file = _resolve(rel, base, search, confine, label, where)
+            _parse_xml(file.read_bytes(), str(file))
+            sources[src] = file
+    ssd = _fmpy_parse(data, sources, label)
+
+    # components
+    names = [e.get("name") for e in elements]
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise InputError(f"{label}: duplicate component names: {', '.join(dupes)}")
+    xml_by_name = dict(zip(names, elements, strict=True))
+    components: dict[str, ComponentSpec] = {}
+    declared: dict[str, dict[str, _Connector]] = {}
+    md_cache: dict[Path, ModelDescription] = {}
+    for comp in ssd.system.elements:
+        where = f"component {comp.name!r}"
+        xml = xml_by_name[comp.name]
+        if (xml.get("type") or _FMU_TYPE) != _FMU_TYPE:
+            raise InputError(
+                f"{label}: {where}: type {xml.get('type')!r} is not supported (FMUs only)"
+            )
+        if xml.get("implementation", "any") == "ModelExchange":
+            raise InputError(
+                f"{label}: {where}: ModelExchange is not supported, co-simulation only"
+            )
+        rel = _relative_source(comp.source, label, where)
+        if PurePosixPath(rel).suffix.lower() in (".ssp", ".ssd"):
+            raise InputError(f"{label}: {where}: nested SSP/SSD components are not supported")
+        fmu = _resolve(rel, base, search, confine, label, where)
+        if fmu not in md_cache:
+            md_cache[fmu] = _read_model_description(fmu, f"{label}: {where}")
+        components[comp.name] = ComponentSpec(comp.name, fmu, md_cache[fmu], {})
+        declared[comp.name] = _connectors(xml)
+        _check_connectors(label, components[comp.name], declared[comp.name])
+
+    # parameters: component level first, then the system (higher level wins)
+    binder = _Binder(components, strict)
+
+    def origin(binding) -> str:
+        if binding.source is None:
+            return f"{label} (inline ParameterValues)"
+        return str(sources[binding.source])
+
+    for comp in ssd.system.elements:
+        for binding in comp.parameterBindings:
+            binder.apply(binding, origin(binding), label, comp.name)
+    for binding in ssd.system.parameterBindings:
+        binder.apply(binding, origin(binding), label, None)
+
+    # connections
+    connections = []
+    for c in ssd.system.connections:
+        if getattr(c, "linearTransformation", None) is not None:
+            raise InputError(
+                f"{label}: connection {c.startElement}.{c.startConnector} → "
+                f"{c.endElement}.{c.endConnector}: transformations are not supported"
+            )
+        connections.append(
+            ConnectionSpec(c.startElement, c.startConnector, c.endElement, c.endConnector)
+        )
+    for c in system.findall("ssd:Connections/ssd:Connection", _NS):
+        if any(_local(t.tag).endswith("MappingTransformation") for t in c):
+            raise InputError(
+                f"{label}: connection {c.get('startElement')}.{c.get('startConnector')} → "
+                f"{c.get('endElement')}.{c.get('endConnector')}: transformations are not "
+                "supported"
+            )
+    _check_connections(label, connections, components, declared, _connectors(system))
+
+    start, stop, step = _experiment(root, label)
+    return SystemSpec(path, ssd.name, components, connections, start, stop, step)
+
+
+# -- packing ---------------------------------------------------------------------
+
+
+_FIXED_TIME = (1980, 1, 1, 0, 0, 0)  # reproducible archives
+
+
+def _write_entry(zf: zipfile.ZipFile, name: str, data: bytes) -> None:
+    info = zipfile.ZipInfo(name, _FIXED_TIME)
+    info.compress_type = zipfile.ZIP_DEFLATED
+    info.external_attr = (stat.S_IFREG | 0o644) << 16
+    zf.writestr(info, data)
+
+
+def pack_ssp(
+    ssd: Path | str, fmu_dir: Path | str, out: Path | str, ssv_files: Sequence[Path | str] = ()
+) -> Path:
+    """Write an .ssp archive: ``SystemStructure.ssd`` at the root, ``resources/*``.
+
+    Args:
+        ssd: the .ssd to package (stored as ``SystemStructure.ssd``).
+        fmu_dir: folder holding the FMUs the components' ``resources/X.fmu``
+            sources name (by file name).
+        out: the .ssp file to write (folders created; replaced atomically).
+        ssv_files: parameter files, stored as ``resources/<file name>``; every
+            ``ParameterBinding/@source`` of the SSD must be among them.
+
+    Returns:
+        ``out``.
+
+    Raises:
+        InputError: the SSD is unreadable, an FMU or .ssv it references is
+            missing, or a source is not of the form ``resources/<name>``.
+    """
+    ssd, fmu_dir, out = Path(ssd), Path(fmu_dir), Path(out)
+    if not ssd.is_file():
+        raise InputError(f"{ssd}: no such .ssd file")
+    data = ssd.read_bytes()
+    root = _parse_xml(data, str(ssd))
+    system = root.find("ssd:System", _NS)
+    if system is None:
+        raise InputError(f"{ssd}: no ssd:System element")
+    ssv = {f"resources/{Path(f).name}": Path(f) for f in ssv_files}
+    for f in ssv.values():
+        if not f.is_file():
+            raise InputError(f"{f}: no such parameter file (.ssv)")
+    entries: dict[str, Path] = {}
+    for comp in system.findall("ssd:Elements/ssd:Component", _NS):
+        src = comp.get("source", "")
+        rel = PurePosixPath(_relative_source(src, str(ssd), f"component {comp.get('name')!r}"))
+        if rel.parent != PurePosixPath("resources"):
+            raise InputError(
+                f"{ssd}: component {comp.get('name')!r}: source {src!r} is not resources/<name>"
+            )
+        fmu = fmu_dir / rel.name
+        if not fmu.is_file():
+            raise InputError(
+                f"{ssd}: component {comp.get('name')!r}: FMU {fmu} not found (build the FMUs: "
+                "python -m cosim.fmi.build --out " + str(fmu_dir) + ")"
+            )
+        entries[str(rel)] = fmu
+    for b in root.iter(f"{{{_NS['ssd']}}}ParameterBinding"):
+        src = b.get("source")
+        if src is not None and src not in ssv:
+            raise InputError(
+                f"{ssd}: ParameterBinding source {src!r} is not among the .ssv files given "
+                f"({', '.join(ssv) or 'none'})"
+            )
+    entries.update(ssv)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=".ssp", dir=out.parent)
+    os.close(fd)
+    try:
+        with zipfile.ZipFile(tmp, "w") as zf:
+            _write_entry(zf, SSD_NAME, data)
+            for name in sorted(entries):
+                _write_entry(zf, name, entries[name].read_bytes())
+        os.replace(tmp, out)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return out
+
+
+def _paper_sources(bearing: str) -> tuple[Path, list[Path]]:
+    if bearing not in PAPER_BEARINGS:
+        raise InputError(f"unknown bearing variant {bearing!r}: choose {', '.join(PAPER_BEARINGS)}")
+    ssd = SSP_SOURCES / f"paper_{bearing}.ssd"
+    ssv = [SSP_SOURCES / "paper.ssv", SSP_SOURCES / f"bearings_{bearing}.ssv"]
+    missing = [str(p) for p in [ssd, *ssv] if not p.is_file()]
+    if missing:
+        raise InputError(
+            f"the paper's SSP sources are missing ({', '.join(missing)}): pack from a source "
+            "checkout of the project"
+        )
+    return ssd, ssv
+
+
+def pack_paper_systems(
+    fmu_dir: Path | str = Path("build/fmus"), out_dir: Path | str = Path("build/ssp")
+) -> list[Path]:
+    """Pack ``out_dir/paper_nonlinear.ssp`` and ``out_dir/paper_linear.ssp``.
+
+    Args:
+        fmu_dir: folder of the built FMUs (GearShaftStructure, ShortJournalBearing,
+            LinearJournalBearing .fmu).
+        out_dir: output folder (created).
+
+    Returns:
+        The two archive paths, nonlinear first.
+    """
+    out = []
+    for bearing in PAPER_BEARINGS:
+        ssd, ssv = _paper_sources(bearing)
+        out.append(pack_ssp(ssd, fmu_dir, Path(out_dir) / f"paper_{bearing}.ssp", ssv))
+    return out
+
+
+@contextlib.contextmanager
+def _lock(path: Path) -> Iterator[None]:
+    """An exclusive advisory lock on ``path`` (no-op where fcntl is missing)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        yield
+        return
+    with open(path, "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def paper_system_path(bearing: str = "nonlinear") -> Path:
+    """The paper's packed system ``<repo>/build/ssp/paper_<bearing>.ssp``.
+
+    Builds the FMUs (:func:`cosim.fmi.build.build_all` into ``<repo>/build/fmus``)
+    when one is missing and (re)packs when the archive is missing or older than
+    its .ssd/.ssv sources or the FMUs. Safe to call from parallel processes
+    (a file lock serialises building and packing).
+
+    Args:
+        bearing: ``"nonlinear"`` (ShortJournalBearing) or ``"linear"``
+            (LinearJournalBearing).
+    """
+    ssd, ssv = _paper_sources(bearing)
+    fmu_dir = _REPO_ROOT / "build" / "fmus"
+    out = _REPO_ROOT / "build" / "ssp" / f"paper_{bearing}.ssp"
+    fmus = [fmu_dir / "GearShaftStructure.fmu", fmu_dir / f"{PAPER_BEARINGS[bearing]}.fmu"]
+
+    def fresh() -> bool:
+        if not out.is_file() or not all(f.is_file() for f in fmus):
+            return False
+        built = out.stat().st_mtime
+        return all(p.stat().st_mtime <= built for p in [ssd, *ssv, *fmus])
+
+    if fresh():
+        return out
+    with _lock(out.parent / ".lock"):
+        if not fresh():
+            if not all(f.is_file() for f in fmus):
+                from cosim.fmi.build import build_all
+
+                build_all(fmu_dir)
+            pack_ssp(ssd, fmu_dir, out, ssv)
+    return out
+
+
+# -- command line ------------------------------------------------------------------
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m cosim.io.ssp [--fmus DIR] [--out DIR]``: pack the paper's systems.
+
+    Returns the exit status (2 with a message on stderr for user errors).
+    """
+    parser = argparse.ArgumentParser(
+        prog="python -m cosim.io.ssp",
+        description="Pack the paper's SSP systems (nonlinear and linear bearings).",
+    )
+    parser.add_argument(
+        "--fmus", type=Path, default=Path("build/fmus"), help="built FMUs (default build/fmus)"
+    )
+    parser.add_argument(
+        "--out", type=Path, default=Path("build/ssp"), help="output folder (default build/ssp)"
+    )
+    args = parser.parse_args(argv)
+    try:
+        for path in pack_paper_systems(args.fmus, args.out):
+            print(path)
+    except CosimError as err:
+        print(f"cosim.io.ssp: error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
+
+
+__all__ = [
+    "ComponentSpec",
+    "ConnectionSpec",
+    "SystemSpec",
+    "load_system",
+    "pack_paper_systems",
+    "pack_ssp",
+    "paper_system_path",
+    "main",
+]
