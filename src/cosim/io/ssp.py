@@ -153,13 +153,15 @@ class SystemSpec:
 # -- small helpers -----------------------------------------------------------
 
 
-def _choices(names: Sequence[str], wanted: str | None = None, limit: int = 24) -> str:
+def _choices(
+    names: Sequence[str], wanted: str | None = None, limit: int = 24, label: str = "valid"
+) -> str:
     """``valid: a, b, c`` when short, else the close matches of ``wanted``."""
     names = list(names)
     if not names:
-        return "there is none"
+        return f"{label}: none"
     if len(names) <= limit:
-        return "valid: " + ", ".join(names)
+        return f"{label}: " + ", ".join(names)
     close = difflib.get_close_matches(wanted or "", names, n=5, cutoff=0.5)
     if close:
         return f"did you mean {', '.join(close)}? ({len(names)} candidates)"
@@ -180,7 +182,8 @@ def _parse_xml(data: bytes, label: str) -> Element:
         return fromstring(data)
     except DefusedXmlException as err:
         raise InputError(
-            f"{label}: refused: the XML declares entities or a DTD ({err}); SSP files "
+            f"{label}: refused: the XML declares entities or a DTD "
+            f"({type(err).__name__} {getattr(err, 'name', '') or ''}); SSP files "
             "need neither, and entity expansion can exhaust memory (billion laughs attack)"
         ) from None
     except ParseError as err:
@@ -440,7 +443,7 @@ def _convert(value: str, ssv_type: str, var, where: str) -> Value:
     """An SSV value (string) as the Python value for the FMU variable ``var``."""
     if ssv_type != var.type:
         raise InputError(
-            f"{where}: type mismatch: the parameter set gives a {ssv_type}, "
+            f"{where}: type mismatch: the parameter set gives {ssv_type}, "
             f"the FMU variable is {var.type}"
         )
     if ssv_type == "Real":
@@ -577,58 +580,55 @@ def _check_connectors(
 
 
 def _endpoint(
-    label: str,
+    where: str,
     element: str | None,
     connector: str,
     role: str,
     components: dict[str, ComponentSpec],
     declared: dict[str, dict[str, _Connector]],
     system_connectors: dict[str, _Connector],
-) -> tuple[str, str | None, str]:
-    """(type, unit, display name) of one end of a connection, checked for its role."""
+) -> tuple[str, str | None]:
+    """(type, unit) of one end (``role`` start/end) of a connection, checked for its role."""
     if element is None:
         conn = system_connectors.get(connector)
-        shown = f"system connector {connector!r}"
         if conn is None:
             raise InputError(
-                f"{label}: connection {role}s at {shown}, which the system does not declare "
+                f"{where}: the system declares no connector {connector!r} "
                 f"({_choices(sorted(system_connectors), connector)})"
             )
         wanted = ("input", "parameter") if role == "start" else ("output",)
         if conn.kind not in wanted:
             raise InputError(
-                f"{label}: connection {role}s at {shown} of kind {conn.kind!r}; "
+                f"{where}: system connector {connector!r} is of kind {conn.kind!r}; "
                 f"a connection {role}s at a system {' or '.join(wanted)}"
             )
-        return conn.type or "Real", conn.unit, shown
+        return conn.type or "Real", conn.unit
     if element not in components:
         raise InputError(
-            f"{label}: connection {role}s at unknown element {element!r} "
-            f"({_choices(list(components), element)})"
+            f"{where}: unknown element {element!r} ({_choices(list(components), element)})"
         )
     comp = components[element]
     variables = {v.name: v for v in comp.model_description.modelVariables}
-    shown = f"{element}.{connector}"
     wanted = "output" if role == "start" else "input"
     valid = sorted(n for n, v in variables.items() if v.causality == wanted)
+    choices = _choices(valid, connector, label=f"valid {wanted}s")
     var = variables.get(connector)
     if var is None:
         raise InputError(
-            f"{label}: connection {role}s at {shown}: {comp.fmu.name} has no variable "
-            f"{connector!r} ({_choices(valid, connector)})"
+            f"{where}: {comp.fmu.name} (component {element!r}) has no variable "
+            f"{connector!r} ({choices})"
         )
     if connector not in declared[element]:
         raise InputError(
-            f"{label}: connection {role}s at {shown}, a connector component {element!r} "
-            "does not declare (add it to its Connectors with kind and type)"
+            f"{where}: component {element!r} does not declare the connector {connector!r} "
+            "(add it to its Connectors with kind and type)"
         )
     if var.causality != wanted:
         raise InputError(
-            f"{label}: connection {role}s at {shown}, which is {var.causality!r}: "
-            f"a connection runs from an output (start) to an input (end) "
-            f"({_choices(valid, connector)})"
+            f"{where}: {element}.{connector} has causality {var.causality!r}, but a "
+            f"connection runs from an output (start) to an input (end) ({choices})"
         )
-    return var.type, var.unit, shown
+    return var.type, var.unit
 
 
 def _check_connections(
@@ -640,28 +640,25 @@ def _check_connections(
 ) -> None:
     fed: dict[tuple[str | None, str], str] = {}
     for c in connections:
-        t0, u0, s0 = _endpoint(
-            label,
-            c.start_element,
-            c.start_connector,
-            "start",
-            components,
-            declared,
-            system_connectors,
+        s0 = (
+            c.start_connector
+            if c.start_element is None
+            else f"{c.start_element}.{c.start_connector}"
         )
-        t1, u1, s1 = _endpoint(
-            label, c.end_element, c.end_connector, "end", components, declared, system_connectors
-        )
+        s1 = c.end_connector if c.end_element is None else f"{c.end_element}.{c.end_connector}"
+        where = f"{label}: connection {s0} → {s1}"
+        args = (components, declared, system_connectors)
+        t0, u0 = _endpoint(where, c.start_element, c.start_connector, "start", *args)
+        t1, u1 = _endpoint(where, c.end_element, c.end_connector, "end", *args)
         if t0 != t1:
-            raise InputError(f"{label}: connection {s0} → {s1}: type mismatch ({t0} → {t1})")
+            raise InputError(f"{where}: type mismatch ({t0} → {t1})")
         if u0 and u1 and u0 != u1:
-            raise InputError(
-                f"{label}: connection {s0} → {s1}: unit mismatch ({u0} → {u1}; "
-                "no unit conversion is done)"
-            )
+            raise InputError(f"{where}: unit mismatch ({u0} → {u1}; no unit conversion is done)")
         key = (c.end_element, c.end_connector)
         if key in fed:
-            raise InputError(f"{label}: {s1} is fed by two connections (from {fed[key]} and {s0})")
+            raise InputError(
+                f"{where}: {s1} is already fed by {fed[key]} (one connection per input)"
+            )
         fed[key] = s0
 
 
