@@ -141,6 +141,36 @@ def instantiate(
     return CoSimRun(structure, bearings, clearances, speeds, sparams)
 
 
+def monolithic_setup(system: Path, bearing: str | None = None):
+    """(SystemParameters, bearing model name) of an SSP system, for the monolithic engine.
+
+    The structure parameters are the structure component's SSP values; the
+    bearings must be the project's (ShortJournalBearing / LinearJournalBearing)
+    unless ``bearing`` says which to use.
+    """
+    from fmpy import read_model_description
+
+    from cosim.fmi.system import system_parameters
+    from cosim.io.ssp import load_system
+
+    spec = load_system(system)
+    roles = identify_roles(spec)
+    params = system_parameters(dict(spec.components[roles.structure].parameters))
+    if bearing is None:
+        kinds = {
+            BEARING_KINDS.get(read_model_description(str(spec.components[n].fmu)).modelName)
+            for n in roles.bearings
+        }
+        if len(kinds) != 1 or None in kinds:
+            raise InputError(
+                f"{system}: the monolithic engine runs the project's own bearing models only; "
+                "this system has other bearing FMUs — use --engine cosim, or --bearing "
+                "nonlinear|linear to replace them"
+            )
+        bearing = kinds.pop()
+    return params, bearing
+
+
 def read_variables(path: Path):
     from fmpy import read_model_description
 

@@ -981,7 +981,7 @@ def _lock(path: Path) -> Iterator[None]:
 def paper_system_path(bearing: str = "nonlinear") -> Path:
     """The paper's packed system ``<repo>/build/ssp/paper_<bearing>.ssp``.
 
-    Builds the FMUs (:func:`cosim.fmi.build.build_all` into ``<repo>/build/fmus``)
+    Builds the FMUs (:func:`cosim.fmi.build.ensure_built` into ``<repo>/build/fmus``)
     when one is missing and (re)packs when the archive is missing or older than
     its .ssd/.ssv sources or the FMUs. Safe to call from parallel processes
     (a file lock serialises building and packing).
@@ -1001,14 +1001,11 @@ def paper_system_path(bearing: str = "nonlinear") -> Path:
         built = out.stat().st_mtime
         return all(p.stat().st_mtime <= built for p in [ssd, *ssv, *fmus])
 
-    if fresh():
-        return out
-    with _lock(out.parent / ".lock"):
-        if not fresh():
-            if not all(f.is_file() for f in fmus):
-                from cosim.fmi.build import build_all
+    from cosim.fmi.build import ensure_built
 
-                build_all(fmu_dir)
+    with _lock(out.parent / ".lock"):
+        ensure_built(fmu_dir)  # (re)builds FMUs missing or older than the sources
+        if not fresh():
             pack_ssp(ssd, fmu_dir, out, ssv)
     return out
 

@@ -1,0 +1,156 @@
+"""FMU co-simulation through the SSP (engine cosim) against the monolithic reference."""
+
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+from cosim import cosimulation, monolithic
+from cosim.cli import main
+from cosim.errors import InputError
+from cosim.io.results import read_results
+from cosim.io.ssp import load_system, paper_system_path
+from cosim.physics.structure import SystemParameters
+
+CLEARANCES = np.array([150e-6, 150e-6, 110e-6, 110e-6])
+
+
+def max_position_error(a, b) -> float:
+    """max |Δq| / C over the run and the four bearings."""
+    err = 0.0
+    for k in range(4):
+        for q in ("x", "y"):
+            key = f"b{k + 1}_{q}"
+            err = max(err, float(np.max(np.abs(a[key] - b[key]))) / CLEARANCES[k])
+    return err
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """Whole paper runs (256 mesh periods), both bearing models, both engines."""
+    out = tmp_path_factory.mktemp("runs")
+    summaries = {}
+    for bearing in ("nonlinear", "linear"):
+        summaries["cosim", bearing] = cosimulation.simulate(
+            None, out / f"cosim-{bearing}", bearing=bearing
+        )
+        summaries["mono", bearing] = monolithic.simulate(
+            SystemParameters(), out / f"mono-{bearing}", bearing=bearing
+        )
+    data = {key: read_results(out / f"{key[0]}-{key[1]}" / "results.csv") for key in summaries}
+    return summaries, data
+
+
+@pytest.mark.parametrize("bearing", ["nonlinear", "linear"])
+def test_newton_cosimulation_equals_the_monolithic_solver_over_the_whole_run(runs, bearing):
+    summaries, data = runs
+    cs, mono = data["cosim", bearing], data["mono", bearing]
+    assert len(cs["time"]) == len(mono["time"]) == 8193
+    assert max_position_error(cs, mono) < 1e-6
+    s = summaries["cosim", bearing]
+    assert s["status"] == "ok" and s["engine"] == "cosim" and s["bearing"] == bearing
+    assert s["coupling_iterations_mean"] <= 3.0
+    assert s["dynamic_factor"] == pytest.approx(
+        summaries["mono", bearing]["dynamic_factor"], rel=1e-6
+    )
+
+
+def test_swapping_bearing_fmus_changes_the_result_as_the_monolithic_models_do(runs):
+    summaries, data = runs
+    gap_cosim = max_position_error(data["cosim", "nonlinear"], data["cosim", "linear"])
+    gap_mono = max_position_error(data["mono", "nonlinear"], data["mono", "linear"])
+    assert gap_cosim > 1e-2  # the models differ at the paper's point ...
+    assert gap_cosim == pytest.approx(gap_mono, rel=1e-3)  # ... the same way in both engines
+    # The linear model lets the pinion journal cross the bearing wall there.
+    assert (
+        summaries["cosim", "linear"]["eps_max"][0]
+        > 1.0
+        > summaries["cosim", "nonlinear"]["eps_max"][0]
+    )
+
+
+def test_iqn_ils_through_the_fmus_converges_to_the_newton_answer(tmp_path):
+    newton = cosimulation.simulate(None, tmp_path / "n", coupling="newton", periods=4)
+    iqn = cosimulation.simulate(None, tmp_path / "i", coupling="iqn-ils", periods=4)
+    a, b = read_results(tmp_path / "n/results.csv"), read_results(tmp_path / "i/results.csv")
+    assert max_position_error(a, b) < 1e-5
+    assert iqn["coupling_iterations_mean"] > newton["coupling_iterations_mean"]
+
+
+def test_explicit_scheme_error_is_larger_than_newtons(runs, tmp_path):
+    _, data = runs
+    cosimulation.simulate(None, tmp_path, coupling="explicit", periods=8)
+    explicit = read_results(tmp_path / "results.csv")
+    mono = {k: v[: len(explicit["time"])] for k, v in data["mono", "nonlinear"].items()}
+    newton = {k: v[: len(explicit["time"])] for k, v in data["cosim", "nonlinear"].items()}
+    e_explicit = max_position_error(explicit, mono)
+    assert e_explicit > 100 * max_position_error(newton, mono)
+    assert e_explicit < 0.05
+
+
+def test_summary_reports_coupling_statistics(runs):
+    summaries, _ = runs
+    s = summaries["cosim", "nonlinear"]
+    keys = ("fmi_calls_per_step", "bearing_evaluations_per_step", "structure_steps_per_step",
+            "rejected_steps", "time_bearings_s", "time_structure_s", "time_master_s")  # fmt: skip
+    for key in keys:
+        assert key in s
+    assert s["initial_force_mismatch"] < 1e-9  # the FMUs start in the coupled equilibrium
+
+
+def test_cli_runs_a_user_ssp_and_monolithic_reads_the_same_ssp(tmp_path, capsys):
+    ssp = paper_system_path("linear")
+    assert (
+        main(
+            [
+                "run",
+                str(ssp),
+                "--engine",
+                "cosim",
+                "--periods",
+                "2",
+                "--out",
+                str(tmp_path / "c"),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    cs = json.loads(capsys.readouterr().out)
+    assert (
+        main(
+            [
+                "run",
+                str(ssp),
+                "--engine",
+                "monolithic",
+                "--periods",
+                "2",
+                "--out",
+                str(tmp_path / "m"),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    mono = json.loads(capsys.readouterr().out)
+    assert cs["bearing"] == mono["bearing"] == "linear"
+    assert cs["eps_max"] == pytest.approx(mono["eps_max"], rel=1e-9)
+
+
+def test_system_missing_a_bearing_connection_is_refused_before_starting(tmp_path):
+    src = paper_system_path("nonlinear")
+    broken = tmp_path / "broken.ssp"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(broken, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename.endswith(".ssd"):
+                text = data.decode()
+                start = text.index('<ssd:Connection startElement="bearing2" startConnector="Kxy"')
+                end = text.index("/>", start) + 2
+                data = (text[:start] + text[end:]).encode()
+            zout.writestr(item, data)
+    spec = load_system(broken, tmp_path / "x")
+    with pytest.raises(InputError, match="bearing 2 .*bearing2.* lacks 1 of its 18"):
+        cosimulation.identify_roles(spec)
