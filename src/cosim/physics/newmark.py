@@ -225,6 +225,7 @@ class CondensedNewmark:
             y = y_guess.copy()
         H = self._flex
         iteration = 0
+        previous = np.inf  # last correction, in tolerance units
         while True:
             iteration += 1
             ydot = c.velocity(y, y_n, yd_n, ya_n)
@@ -233,7 +234,15 @@ class CondensedNewmark:
             tangent = dfdy + c.a1 * dfdv
             dy = np.linalg.solve(self._identity - H @ tangent, -residual)
             y = y + dy
-            if np.all(np.abs(dy) <= self.tolerance):
+            size = float(np.max(np.abs(dy) / self.tolerance))
+            # Converged: this correction is below tolerance, or it is small
+            # (≤ 100 tolerances, so the first-order force update below stays
+            # exact to ~1e-9) and Newton, in its quadratic regime
+            # (e_k+1 ≈ e_k³/e_k-1²), predicts the next one below a tenth of the
+            # tolerance — which saves the confirming iteration.
+            quadratic = size <= 100.0 and size < previous and size**3 <= 0.1 * previous**2
+            previous = size
+            if size <= 1.0 or quadratic:
                 # The force at the corrected point, to first order (the error is
                 # O(tolerance²)); it makes y = Uᵀx_new hold exactly and saves an
                 # evaluation of the interface force.
