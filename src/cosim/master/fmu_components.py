@@ -7,7 +7,10 @@ component and the call.
 
 from __future__ import annotations
 
+import hashlib
+import os
 import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +24,34 @@ BEARING_INPUTS = ("x", "y", "vx", "vy")
 BEARING_OUTPUTS = ("Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy")
 STRUCTURE_BEARING_INPUTS = (*BEARING_OUTPUTS, "x_eval", "y_eval", "vx_eval", "vy_eval")
 STRUCTURE_BEARING_OUTPUTS = ("x", "y", "vx", "vy")
+
+
+def extraction_dir(path: Path) -> Path:
+    """A folder holding the extracted FMU, shared by every run of the same file.
+
+    Keyed by the FMU's SHA-256 under ``$COSIM_CACHE`` (default
+    ``~/.cache/cosim/fmus``): extraction happens once per FMU content, and
+    code caches inside the FMU (numba's) survive between runs. Extraction
+    goes to a temporary folder renamed into place, so parallel workers do not
+    see half-extracted FMUs.
+    """
+    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()[:24]
+    root = Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim")) / "fmus"
+    target = root / f"{Path(path).stem}-{digest}"
+    if (target / "modelDescription.xml").is_file():
+        return target
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=root, prefix=".extract-"))
+    try:
+        extract(str(path), unzipdir=str(tmp))
+        try:
+            os.rename(tmp, target)
+        except OSError:  # another process won the race: use its copy
+            shutil.rmtree(tmp, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return target
 
 
 class FMUInstance:
@@ -39,7 +70,7 @@ class FMUInstance:
         if self.md.coSimulation is None:
             raise InputError(f"{self.path}: {name} is not a co-simulation FMU")
         self.variables = {v.name: v for v in self.md.modelVariables}
-        self.unzipdir = extract(str(self.path))
+        self.unzipdir = str(extraction_dir(self.path))
         self.calls = 0
         self.fmu = FMU2Slave(
             guid=self.md.guid,
@@ -99,11 +130,9 @@ class FMUInstance:
         self._call("setReal", refs, [float(v) for v in values])
 
     def close(self) -> None:
-        try:
-            self.fmu.terminate()
-            self.fmu.freeInstance()
-        finally:
-            shutil.rmtree(self.unzipdir, ignore_errors=True)
+        """Terminate and free the instance (the shared extraction stays)."""
+        self.fmu.terminate()
+        self.fmu.freeInstance()
 
 
 class FMUBearing:
