@@ -26,8 +26,9 @@ demo: $(STAMP)
 	$(BIN)/cosim model
 	$(BIN)/cosim bearing static --diameter 0.070 --length 0.014 --clearance 150e-6 \
 	    --viscosity 0.02 --speed 700 --load 2047 --plot $(OUT)/bearing
-	$(BIN)/cosim run --engine monolithic --bearing nonlinear --out $(OUT)/paper-nonlinear --plot
-	$(BIN)/cosim run --engine monolithic --bearing linear --out $(OUT)/paper-linear --plot
+	$(BIN)/cosim run --engine cosim --bearing nonlinear --out $(OUT)/paper-nonlinear --plot
+	$(BIN)/cosim run --engine cosim --bearing linear --out $(OUT)/paper-linear --plot
+	$(BIN)/cosim run --engine monolithic --bearing nonlinear --out $(OUT)/paper-monolithic
 	@echo "demo results and plots in $(OUT)/"
 
 fmus: $(STAMP)
