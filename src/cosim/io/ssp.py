@@ -65,6 +65,7 @@ from defusedxml.ElementTree import fromstring
 from fmpy.model_description import ModelDescription
 
 from cosim.errors import CosimError, InputError
+from cosim.io.archive import MAX_BYTES, MAX_ENTRIES, safe_extract
 
 _REPO_ROOT = Path(__file__).resolve().parents[3]
 
@@ -72,10 +73,6 @@ _REPO_ROOT = Path(__file__).resolve().parents[3]
 SSP_SOURCES = _REPO_ROOT / "ssp"
 #: Name of the default SSD at the root of an SSP archive (SSP 1.0 §3).
 SSD_NAME = "SystemStructure.ssd"
-#: Default limit on the total uncompressed size of an archive (bytes).
-MAX_BYTES = 1 << 30
-#: Default limit on the number of entries of an archive.
-MAX_ENTRIES = 10_000
 #: Limit on one XML document (SSD, SSV, modelDescription.xml), bytes.
 MAX_XML_BYTES = 64 << 20
 #: Annotation type on the DefaultExperiment carrying the fixed communication step.
@@ -195,96 +192,6 @@ def _is_windows_absolute(name: str) -> bool:
     return bool(win.drive or win.root)
 
 
-# -- safe extraction -----------------------------------------------------------
-
-
-def _check_entries(archive: Path, zf: zipfile.ZipFile, max_bytes: int, max_entries: int) -> None:
-    """Refuse an archive with a dangerous or oversized entry (before extracting)."""
-    infos = zf.infolist()
-    if len(infos) > max_entries:
-        raise InputError(
-            f"{archive}: {len(infos)} entries exceed the limit of {max_entries} "
-            f"(entry {infos[max_entries].filename!r} is the first one over it)"
-        )
-    total = 0
-    seen: set[str] = set()
-    for info in infos:
-        name = info.filename
-        where = f"{archive}: entry {name!r}"
-        if "\x00" in name or "\\" in name:
-            raise InputError(f"{where}: a NUL or backslash in an entry name is not allowed")
-        if name.startswith("/") or _is_windows_absolute(name):
-            raise InputError(f"{where}: absolute paths are not allowed in an SSP archive")
-        parts = PurePosixPath(name).parts
-        if ".." in parts:
-            raise InputError(f"{where}: '..' in an entry path is not allowed (zip slip)")
-        mode = info.external_attr >> 16
-        if info.create_system == 3 and stat.S_IFMT(mode):
-            if stat.S_ISLNK(mode):
-                raise InputError(f"{where}: symbolic links are not allowed in an SSP archive")
-            if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
-                raise InputError(f"{where}: only regular files and folders are allowed")
-        if info.flag_bits & 0x1:
-            raise InputError(f"{where}: encrypted entries are not allowed (SSP 1.0 §3)")
-        if info.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
-            raise InputError(
-                f"{where}: compression method {info.compress_type} is not allowed "
-                "(SSP 1.0: 0 = stored or 8 = deflated)"
-            )
-        key = name.rstrip("/")
-        if key in seen:
-            raise InputError(f"{where}: duplicate entry")
-        seen.add(key)
-        total += info.file_size
-        if total > max_bytes:
-            raise InputError(
-                f"{where}: the archive's uncompressed size passes the limit of {max_bytes} "
-                f"bytes here ({info.file_size} bytes declared for this entry, {total} in "
-                "total): refused as a possible zip bomb"
-            )
-
-
-def _extract(archive: Path, dest: Path, max_bytes: int, max_entries: int) -> None:
-    """Extract ``archive`` into ``dest`` after :func:`_check_entries`.
-
-    Every target must resolve inside ``dest`` (this also defeats symlinks
-    already present in ``dest``); an entry that inflates beyond its declared
-    size, or beyond ``max_bytes`` in total, stops the extraction.
-    """
-    try:
-        zf = zipfile.ZipFile(archive)
-    except (zipfile.BadZipFile, OSError) as err:
-        raise InputError(f"{archive}: not a readable zip archive (.ssp): {err}") from None
-    with zf:
-        _check_entries(archive, zf, max_bytes, max_entries)
-        root = dest.resolve()
-        root.mkdir(parents=True, exist_ok=True)
-        written = 0
-        for info in zf.infolist():
-            where = f"{archive}: entry {info.filename!r}"
-            target = (root / info.filename).resolve()
-            if target != root and root not in target.parents:
-                raise InputError(f"{where}: resolves outside the extraction folder {root}")
-            if info.is_dir():
-                target.mkdir(parents=True, exist_ok=True)
-                continue
-            target.parent.mkdir(parents=True, exist_ok=True)
-            left = info.file_size
-            try:
-                with zf.open(info) as src, open(target, "wb") as dst:
-                    while chunk := src.read(1 << 20):
-                        left -= len(chunk)
-                        written += len(chunk)
-                        if left < 0 or written > max_bytes:
-                            raise InputError(
-                                f"{where}: inflates beyond its declared size of "
-                                f"{info.file_size} bytes: refused as a possible zip bomb"
-                            )
-                        dst.write(chunk)
-            except (zipfile.BadZipFile, OSError, EOFError) as err:
-                raise InputError(f"{where}: cannot be extracted: {err}") from None
-
-
 _TEMP_DIRS: list[str] = []
 
 
@@ -373,7 +280,9 @@ def _guard_model_description(fmu: Path, label: str) -> None:
     _parse_xml(data, f"{fmu} (modelDescription.xml)")
 
 
-def _read_model_description(fmu: Path, label: str) -> ModelDescription:
+def read_fmu_description(fmu: Path, label: str) -> ModelDescription:
+    """An FMU's modelDescription, pre-parsed with defusedxml and validated by fmpy;
+    a co-simulation FMU is required. ``label`` starts the error messages."""
     from fmpy import read_model_description
 
     _guard_model_description(fmu, label)
@@ -715,7 +624,7 @@ def load_system(
             _TEMP_DIRS.append(str(dest))
         else:
             dest = Path(workdir)
-        _extract(path, dest, max_bytes, max_entries)
+        safe_extract(path, dest, max_bytes, max_entries)
         ssd_file = dest.resolve() / SSD_NAME
         if not ssd_file.is_file():
             with zipfile.ZipFile(path) as zf:
@@ -801,7 +710,7 @@ def _load_ssd(
             raise InputError(f"{label}: {where}: nested SSP/SSD components are not supported")
         fmu = _resolve(rel, base, search, confine, label, where)
         if fmu not in md_cache:
-            md_cache[fmu] = _read_model_description(fmu, f"{label}: {where}")
+            md_cache[fmu] = read_fmu_description(fmu, f"{label}: {where}")
         components[comp.name] = ComponentSpec(comp.name, fmu, md_cache[fmu], {})
         declared[comp.name] = _connectors(xml)
         _check_connectors(label, components[comp.name], declared[comp.name])

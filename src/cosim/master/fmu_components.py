@@ -14,10 +14,11 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from cosim.errors import CosimError, InputError
+from cosim.io.archive import safe_extract
+from cosim.io.ssp import read_fmu_description
 
 N_BEARINGS = 4
 BEARING_INPUTS = ("x", "y", "vx", "vy")
@@ -29,13 +30,17 @@ STRUCTURE_BEARING_OUTPUTS = ("x", "y", "vx", "vy")
 def extraction_dir(path: Path) -> Path:
     """A folder holding the extracted FMU, shared by every run of the same file.
 
-    Keyed by the FMU's SHA-256 under ``$COSIM_CACHE`` (default
+    The FMU is checked like any untrusted archive (:mod:`cosim.io.archive`:
+    no zip slip, symlinks or zip bombs). Keyed by the FMU's SHA-256 under ``$COSIM_CACHE`` (default
     ``~/.cache/cosim/fmus``): extraction happens once per FMU content, and
     code caches inside the FMU (numba's) survive between runs. Extraction
     goes to a temporary folder renamed into place, so parallel workers do not
     see half-extracted FMUs.
     """
-    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()[:24]
+    try:
+        digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()[:24]
+    except OSError as err:
+        raise InputError(f"{path}: cannot read the FMU: {err.strerror}") from None
     root = Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim")) / "fmus"
     target = root / f"{Path(path).stem}-{digest}"
     if (target / "modelDescription.xml").is_file():
@@ -43,7 +48,7 @@ def extraction_dir(path: Path) -> Path:
     root.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=root, prefix=".extract-"))
     try:
-        extract(str(path), unzipdir=str(tmp))
+        safe_extract(Path(path), tmp, kind="FMU")
         try:
             os.rename(tmp, target)
         except OSError:  # another process won the race: use its copy
@@ -66,9 +71,7 @@ class FMUInstance:
     def __init__(self, path: Path, name: str, parameters: dict | None = None, start_time=0.0):
         self.name = name
         self.path = Path(path)
-        self.md = read_model_description(str(self.path))
-        if self.md.coSimulation is None:
-            raise InputError(f"{self.path}: {name} is not a co-simulation FMU")
+        self.md = read_fmu_description(self.path, f"component {name}")
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.unzipdir = str(extraction_dir(self.path))
         self.calls = 0
