@@ -1,0 +1,89 @@
+"""``cosim sweep``: speeds × torques × unbalances × bearing models on Dask (DESIGN §6)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="run a speed/torque/unbalance/bearing sweep on Dask",
+        description="Run every combination of speeds, torques, unbalances and bearing models "
+        "as independent runs on Dask; append each finished point to OUT/sweep.csv at once "
+        "(re-running skips the points already there) and plot OUT/*.png.",
+    )
+    p.add_argument("--speeds", required=True, help="pinion speeds, rad/s: START:STOP:STEP or V1,V2")
+    p.add_argument("--torques", default="200", help="input torques, N·m: T1,T2,... (default 200)")
+    p.add_argument(
+        "--bearing",
+        default="nonlinear,linear",
+        help="bearing models, nonlinear,linear (default both)",
+    )
+    p.add_argument(
+        "--unbalance",
+        default="0.5e-3",
+        help="mass eccentricities m·e (m), M1,M2,...",
+    )
+    p.add_argument("--periods", type=int, default=256, help="mesh periods per run (default 256)")
+    p.add_argument("--out", type=Path, required=True, help="sweep folder")
+    p.add_argument("--engine", choices=("cosim", "monolithic"), default="cosim")
+    p.add_argument(
+        "--workers", type=int, default=2, help="processes of the local Dask cluster (default 2)"
+    )
+    p.add_argument("--scheduler", help="address of an existing Dask scheduler (tcp://host:port)")
+    p.add_argument(
+        "--keep-results",
+        action="store_true",
+        help="keep every point's results.csv and summary.json in OUT/runs/",
+    )
+    p.add_argument(
+        "--traces",
+        choices=("all", "none"),
+        default="all",
+        help="store each point's last revolution of bearings 1 and 3 (OUT/traces/*.npz, "
+        "for the orbit plots; default all)",
+    )
+    p.add_argument("--retry-failed", action="store_true", help="run failed points again")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-plots", action="store_true", help="do not write the plots")
+    p.set_defaults(func=run)
+
+
+def install_sigterm_handler() -> None:
+    """Turn SIGTERM into KeyboardInterrupt so the Dask cluster is shut down cleanly."""
+    import signal
+
+    def _raise(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        signal.signal(signal.SIGTERM, _raise)
+    except ValueError:  # not in the main thread (tests calling main() from a thread)
+        pass
+
+
+def run(args: argparse.Namespace) -> int:
+    from cosim.errors import InputError
+    from cosim.sweep import BEARINGS, grid, parse_list, parse_range, run_sweep
+
+    speeds = parse_range(args.speeds, "--speeds")
+    torques = parse_range(args.torques, "--torques")
+    unbalances = parse_range(args.unbalance, "--unbalance")
+    bearings = parse_list(args.bearing, "--bearing", BEARINGS)
+    if args.periods < 1:
+        raise InputError(f"--periods {args.periods} must be >= 1 mesh period")
+    points = grid(speeds, torques, unbalances, bearings, args.engine, args.periods)
+    install_sigterm_handler()
+    outcome = run_sweep(
+        points, args.out, workers=args.workers, scheduler=args.scheduler,
+        keep_results=args.keep_results, traces=args.traces == "all",
+        retry_failed=args.retry_failed, progress=not args.no_progress, plot=not args.no_plots,
+    )  # fmt: skip
+    print(
+        f"sweep: {outcome.total} points, {outcome.ran} run ({outcome.failed} failed), "
+        f"{outcome.skipped} already in {args.out / 'sweep.csv'}; "
+        f"{outcome.wall_time_s:.1f} s; {len(outcome.plots)} plots in {args.out}"
+    )
+    return 0

@@ -1,0 +1,544 @@
+"""Parameter sweeps on Dask: speeds × torques × unbalances × bearing models.
+
+Each point is an independent run (FMU co-simulation or the monolithic
+solver) executed by a Dask worker. The client appends every finished point
+to ``sweep.csv`` at once (one flushed, fsync'ed line), so a crash or Ctrl-C
+loses nothing; running the same sweep again skips the points already in the
+file. A point whose run fails (e.g. a journal driven into its bearing wall,
+ε ≥ 1) is recorded with ``status = failed`` and its reason; the others go on.
+
+Per point, the client can also keep
+
+- a *trace* ``traces/<label>.npz``: the last pinion revolution of bearings 1
+  and 3 (``time`` s, ``b{b}_x``, ``b{b}_y`` m, ``b{b}_Fx``, ``b{b}_Fy`` N),
+  what the orbit figures need;
+- the run folder ``runs/<label>/`` (results.csv, summary.json) when asked.
+
+Workers of an existing cluster (``scheduler=ADDRESS``) must have ``cosim``
+installed; traces come back through Dask, so they need no shared file
+system, but kept run folders are written where the worker runs.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import shutil
+import tempfile
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from cosim.errors import CosimError, InputError
+
+ENGINES = ("cosim", "monolithic")
+BEARINGS = ("nonlinear", "linear")
+N_BEARINGS = 4
+TRACE_BEARINGS = (1, 3)
+TRACE_QUANTITIES = ("x", "y", "Fx", "Fy")
+
+KEY_COLUMNS = ["speed", "torque", "unbalance", "bearing", "engine", "periods"]
+CSV_COLUMNS = (
+    KEY_COLUMNS
+    + ["status", "dynamic_factor"]
+    + [f"bearing_force_p2p_{b}" for b in range(1, N_BEARINGS + 1)]
+    + [f"bearing_force_max_{b}" for b in range(1, N_BEARINGS + 1)]
+    + [f"eps_max_{b}" for b in range(1, N_BEARINGS + 1)]
+    + ["steps", "coupling_iterations_mean", "wall_time_s", "trace", "run_dir", "reason"]
+)
+NUMERIC_COLUMNS = {
+    "speed", "torque", "unbalance", "periods", "dynamic_factor", "steps",
+    "coupling_iterations_mean", "wall_time_s",
+    *(f"{q}_{b}" for q in ("bearing_force_p2p", "bearing_force_max", "eps_max")
+      for b in range(1, N_BEARINGS + 1)),
+}  # fmt: skip
+
+
+def _fmt(x: float) -> str:
+    return f"{float(x):.10g}"
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One run of a sweep.
+
+    Attributes:
+        speed: pinion speed (rad/s).
+        torque: input torque (N·m).
+        unbalance: mass eccentricity m·e of paper eq. (12) (m).
+        bearing: "nonlinear" or "linear".
+        engine: "cosim" (FMU co-simulation) or "monolithic".
+        periods: mesh periods simulated (32 steps each by default).
+    """
+
+    speed: float
+    torque: float
+    unbalance: float
+    bearing: str = "nonlinear"
+    engine: str = "cosim"
+    periods: int = 256
+
+    def __post_init__(self) -> None:
+        if self.bearing not in BEARINGS:
+            raise InputError(f"bearing model {self.bearing!r} unknown: choose from {BEARINGS}")
+        if self.engine not in ENGINES:
+            raise InputError(f"engine {self.engine!r} unknown: choose from {ENGINES}")
+        for name, value, ok, valid in (
+            ("speed", self.speed, self.speed > 0, "> 0 rad/s"),
+            ("torque", self.torque, self.torque > 0, "> 0 N·m"),
+            ("unbalance", self.unbalance, self.unbalance >= 0, ">= 0 m"),
+            ("periods", self.periods, self.periods >= 1, ">= 1 mesh period"),
+        ):
+            if not (ok and math.isfinite(value)):
+                raise InputError(f"sweep point: {name} = {value!r} out of range, must be {valid}")
+
+    def key(self) -> tuple[str, ...]:
+        """Identity of the point in sweep.csv (values as written there)."""
+        return (
+            _fmt(self.speed), _fmt(self.torque), _fmt(self.unbalance),
+            self.bearing, self.engine, str(int(self.periods)),
+        )  # fmt: skip
+
+    def label(self) -> str:
+        """A file-name-safe name, e.g. ``w700_T200_u0.5mm_nonlinear_monolithic_p256``."""
+        return (
+            f"w{_fmt(self.speed)}_T{_fmt(self.torque)}_u{_fmt(self.unbalance * 1e3)}mm_"
+            f"{self.bearing}_{self.engine}_p{int(self.periods)}"
+        )
+
+
+def parse_range(text: str, name: str = "--speeds") -> list[float]:
+    """``START:STOP:STEP`` (STOP included when on the grid) or ``V1,V2,...``."""
+    try:
+        if ":" in text:
+            parts = [float(v) for v in text.split(":")]
+            if len(parts) != 3:
+                raise ValueError
+            start, stop, step = parts
+            if step <= 0 or stop < start:
+                raise InputError(
+                    f"{name} {text!r}: need START <= STOP and STEP > 0 (START:STOP:STEP)"
+                )
+            n = int(math.floor((stop - start) / step + 1e-9)) + 1
+            return [round(start + i * step, 10) for i in range(n)]
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise InputError(
+            f"{name} {text!r} is not START:STOP:STEP or a comma-separated list of numbers"
+        ) from None
+    if not values:
+        raise InputError(f"{name} is empty")
+    return values
+
+
+def parse_list(text: str, name: str, choices: Sequence[str]) -> list[str]:
+    """A comma-separated list of names, each one of ``choices``."""
+    values = [v.strip() for v in text.split(",") if v.strip()]
+    bad = [v for v in values if v not in choices]
+    if bad or not values:
+        raise InputError(f"{name} {text!r}: each value must be one of {', '.join(choices)}")
+    return values
+
+
+def grid(
+    speeds: Iterable[float],
+    torques: Iterable[float],
+    unbalances: Iterable[float],
+    bearings: Iterable[str] = BEARINGS,
+    engine: str = "cosim",
+    periods: int = 256,
+) -> list[SweepPoint]:
+    """The full factorial set of points (speeds rad/s, torques N·m, unbalances m)."""
+    return [
+        SweepPoint(float(s), float(t), float(u), b, engine, periods)
+        for t in torques
+        for u in unbalances
+        for b in bearings
+        for s in speeds
+    ]
+
+
+# ---------------------------------------------------------------- worker side
+
+
+def _summary_fields(summary: dict) -> dict:
+    row: dict = {"dynamic_factor": summary.get("dynamic_factor")}
+    for q in ("bearing_force_p2p", "bearing_force_max", "eps_max"):
+        values = summary.get(q) or [None] * N_BEARINGS
+        for b in range(N_BEARINGS):
+            row[f"{q}_{b + 1}"] = values[b]
+    for q in ("steps", "coupling_iterations_mean"):
+        row[q] = summary.get(q)
+    return row
+
+
+def _trace(results_csv: Path, steps_per_revolution: int) -> dict[str, np.ndarray] | None:
+    from cosim.io.results import read_results
+
+    if not results_csv.exists():
+        return None
+    data = read_results(results_csv)
+    last = slice(max(0, len(data["time"]) - steps_per_revolution - 1), None)
+    trace = {"time": data["time"][last]}
+    for b in TRACE_BEARINGS:
+        for q in TRACE_QUANTITIES:
+            trace[f"b{b}_{q}"] = data[f"b{b}_{q}"][last]
+    return trace
+
+
+def run_point(
+    point: SweepPoint,
+    run_dir: str | None = None,
+    trace: bool = False,
+    base=None,
+) -> dict:
+    """Run one sweep point (called on a Dask worker); never raises a run failure.
+
+    Args:
+        point: the point.
+        run_dir: folder to keep results.csv and summary.json in; None = a
+            temporary folder removed afterwards.
+        trace: return the last pinion revolution of bearings 1 and 3.
+        base: :class:`~cosim.physics.structure.SystemParameters` the point's
+            speed, torque and unbalance override (monolithic engine; None =
+            the paper's system). The cosim engine runs the paper's SSP system.
+
+    Returns:
+        A dict: the sweep.csv fields of the point (``status`` "ok" or
+        "failed" with ``reason``), ``wall_time_s`` and, if asked and the run
+        finished, ``trace_data`` (dict of arrays).
+    """
+    from cosim.physics.structure import SystemParameters
+
+    t0 = time.perf_counter()
+    out = Path(run_dir) if run_dir else Path(tempfile.mkdtemp(prefix="cosim-sweep-"))
+    row: dict = {k: v for k, v in zip(KEY_COLUMNS, point.key(), strict=True)}
+    params = (base or SystemParameters()).with_(
+        speed=point.speed, torque=point.torque, unbalance=point.unbalance
+    )
+    try:
+        try:
+            if point.engine == "monolithic":
+                from cosim import monolithic
+
+                summary = monolithic.simulate(params, out, point.bearing, point.periods)
+            else:
+                from cosim import cosimulation
+
+                summary = cosimulation.simulate(
+                    None, out, periods=point.periods, speed=point.speed, torque=point.torque,
+                    unbalance=point.unbalance, bearing=point.bearing,
+                )  # fmt: skip
+            row.update(_summary_fields(summary))
+            row["status"] = "ok"
+        except Exception as err:  # a failed point must not stop the sweep
+            row["status"] = "failed"
+            kind = "" if isinstance(err, CosimError) else f"{type(err).__name__}: "
+            row["reason"] = " ".join(f"{kind}{err}".split())
+            summary_file = out / "summary.json"
+            if summary_file.exists():
+                import json
+
+                try:
+                    row.update(_summary_fields(json.loads(summary_file.read_text())))
+                except ValueError:
+                    pass
+        if trace and row["status"] == "ok":
+            n_rev = params.steps_per_mesh_period * params.gear.teeth_pinion
+            row["trace_data"] = _trace(out / "results.csv", n_rev)
+    finally:
+        if not run_dir:
+            shutil.rmtree(out, ignore_errors=True)
+    row["run_dir"] = str(run_dir) if run_dir else ""
+    row["wall_time_s"] = time.perf_counter() - t0
+    return row
+
+
+# ---------------------------------------------------------------- sweep.csv
+
+
+class SweepFile:
+    """``sweep.csv``: the finished points, appended one flushed line at a time.
+
+    Opening it repairs a last line cut by a crash (it is dropped: that point
+    runs again) and collects the keys already present.
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.done: set[tuple[str, ...]] = set()
+        self.failed: set[tuple[str, ...]] = set()
+        if self.path.exists() and self.path.stat().st_size > 0:
+            self._repair()
+            for row in read_sweep_rows(self.path):
+                key = tuple(row[k] for k in KEY_COLUMNS)
+                self.done.add(key)
+                if row["status"] != "ok":
+                    self.failed.add(key)
+        else:
+            with open(self.path, "w", newline="", encoding="utf-8") as f:
+                csv.writer(f).writerow(CSV_COLUMNS)
+        with open(self.path, encoding="utf-8", newline="") as f:
+            header = next(csv.reader(f), [])
+        if header != CSV_COLUMNS:
+            raise InputError(
+                f"{self.path}: not a sweep.csv of this version (header {header[:6]}...); "
+                "choose another --out folder"
+            )
+
+    def _repair(self) -> None:
+        data = self.path.read_bytes()
+        if not data.endswith(b"\n"):
+            cut = data.rfind(b"\n") + 1
+            with open(self.path, "r+b") as f:
+                f.truncate(cut)
+
+    def drop(self, keys: set[tuple[str, ...]]) -> None:
+        """Remove the rows of ``keys`` (to run them again), rewriting the file atomically."""
+        rows = [
+            r for r in read_sweep_rows(self.path) if tuple(r[k] for k in KEY_COLUMNS) not in keys
+        ]
+        tmp = self.path.with_suffix(".csv.tmp")
+        with open(tmp, "w", newline="", encoding="utf-8") as f:
+            w = csv.DictWriter(f, CSV_COLUMNS)
+            w.writeheader()
+            w.writerows(rows)
+        os.replace(tmp, self.path)
+        self.done -= keys
+        self.failed -= keys
+
+    def append(self, row: dict) -> None:
+        """Append one point's row and flush it to disk."""
+        values = []
+        for col in CSV_COLUMNS:
+            v = row.get(col)
+            if v is None or (isinstance(v, float) and not math.isfinite(v)):
+                values.append("")
+            elif isinstance(v, float):
+                values.append(f"{v:.10g}")
+            else:
+                values.append(str(v))
+        with open(self.path, "a", newline="", encoding="utf-8") as f:
+            csv.writer(f).writerow(values)
+            f.flush()
+            os.fsync(f.fileno())
+        self.done.add(tuple(str(row[k]) for k in KEY_COLUMNS))
+
+
+def read_sweep_rows(path: Path) -> list[dict[str, str]]:
+    """The rows of a sweep.csv as strings (complete lines only)."""
+    with open(path, newline="", encoding="utf-8") as f:
+        return [r for r in csv.DictReader(f) if r.get("reason") is not None]
+
+
+def load_sweep(path: Path) -> list[dict]:
+    """The rows of a sweep.csv with numbers as floats (NaN where empty)."""
+    rows = []
+    for r in read_sweep_rows(Path(path)):
+        row: dict = dict(r)
+        for k in NUMERIC_COLUMNS:
+            row[k] = float(r[k]) if r.get(k) else math.nan
+        rows.append(row)
+    return rows
+
+
+def load_trace(out_dir: Path, row: dict) -> dict[str, np.ndarray] | None:
+    """The stored trace of a sweep.csv row, or None."""
+    name = row.get("trace") or ""
+    path = Path(out_dir) / name
+    if not name or not path.exists():
+        return None
+    with np.load(path) as z:
+        return {k: z[k] for k in z.files}
+
+
+def _save_trace(path: Path, data: dict[str, np.ndarray]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".tmp.npz")
+    np.savez_compressed(tmp, **data)
+    os.replace(tmp, path)
+
+
+# ---------------------------------------------------------------- client side
+
+
+@dataclass
+class SweepOutcome:
+    """What a call to :func:`run_sweep` did."""
+
+    out_dir: Path
+    total: int
+    ran: int = 0
+    skipped: int = 0
+    failed: int = 0
+    wall_time_s: float = 0.0
+    plots: list[Path] = field(default_factory=list)
+
+
+def _as_predicate(value: bool | Callable[[SweepPoint], bool]) -> Callable[[SweepPoint], bool]:
+    if callable(value):
+        return value
+    return lambda _p, v=bool(value): v
+
+
+class _Cluster:
+    """A Dask client on a fresh LocalCluster (``workers`` processes) or an
+    existing scheduler; closed on exit."""
+
+    def __init__(self, workers: int, scheduler: str | None) -> None:
+        self.workers, self.scheduler = workers, scheduler
+        self.cluster = self.client = None
+
+    def __enter__(self):
+        import logging
+
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError as err:
+            raise CosimError(
+                "cosim sweep needs dask and distributed: pip install 'cosim[sweep]'"
+            ) from err
+        if self.scheduler:
+            try:
+                self.client = Client(self.scheduler, timeout="20s")
+            except (OSError, TimeoutError) as err:
+                raise CosimError(
+                    f"cannot reach the Dask scheduler at {self.scheduler!r} ({err}); "
+                    "start one (dask scheduler / LocalCluster) or drop --scheduler"
+                ) from err
+        else:
+            if self.workers < 1:
+                raise InputError(f"--workers {self.workers} must be >= 1")
+            one = "1"
+            self.cluster = LocalCluster(
+                n_workers=self.workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                scheduler_port=0,
+                silence_logs=logging.ERROR,
+                env={"OMP_NUM_THREADS": one, "OPENBLAS_NUM_THREADS": one, "MKL_NUM_THREADS": one},
+            )
+            self.client = Client(self.cluster)
+        return self.client
+
+    def __exit__(self, *exc) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def run_sweep(
+    points: Sequence[SweepPoint],
+    out_dir: Path,
+    *,
+    workers: int = 2,
+    scheduler: str | None = None,
+    keep_results: bool | Callable[[SweepPoint], bool] = False,
+    traces: bool | Callable[[SweepPoint], bool] = True,
+    retry_failed: bool = False,
+    base=None,
+    progress: bool = True,
+    plot: bool = True,
+) -> SweepOutcome:
+    """Run the points not yet in ``out_dir/sweep.csv`` on Dask; plot the sweep.
+
+    Args:
+        points: the points (duplicates are run once).
+        out_dir: the sweep folder: sweep.csv, traces/, runs/, *.png.
+        workers: processes of the LocalCluster started when ``scheduler`` is None.
+        scheduler: address of an existing Dask scheduler (e.g. ``tcp://host:8786``).
+        keep_results: keep each point's results.csv and summary.json in
+            ``out_dir/runs/<label>/`` (bool, or a predicate on the point).
+        traces: store the last revolution of bearings 1 and 3 (bool or predicate).
+        retry_failed: run points recorded as failed again.
+        base: SystemParameters overridden by each point (monolithic engine).
+        progress: show a tqdm progress bar on stderr.
+        plot: write the sweep plots (``out_dir/*.png``) at the end.
+
+    Returns:
+        A :class:`SweepOutcome` (points run, skipped, failed).
+
+    A KeyboardInterrupt cancels the pending points and propagates; what is
+    in sweep.csv stays, and the next call runs only the rest.
+    """
+    out_dir = Path(out_dir)
+    sweep = SweepFile(out_dir / "sweep.csv")
+    unique = list(dict.fromkeys(points))
+    if retry_failed:
+        sweep.drop({p.key() for p in unique} & sweep.failed)
+    todo = [p for p in unique if p.key() not in sweep.done]
+    outcome = SweepOutcome(out_dir, total=len(unique), skipped=len(unique) - len(todo))
+    keep, trace = _as_predicate(keep_results), _as_predicate(traces)
+    t0 = time.perf_counter()
+    if todo:
+        from tqdm.auto import tqdm
+
+        with _Cluster(workers, scheduler) as client:
+            from distributed import as_completed
+
+            futures = [
+                client.submit(
+                    run_point,
+                    p,
+                    str((out_dir / "runs" / p.label()).resolve()) if keep(p) else None,
+                    trace(p),
+                    base,
+                    pure=False,
+                    key=f"cosim-point-{p.label()}",
+                )  # fmt: skip
+                for p in todo
+            ]
+            by_key = {f.key: p for f, p in zip(futures, todo, strict=True)}
+            bar = tqdm(total=len(todo), desc="sweep", unit="run", disable=not progress)
+            try:
+                for fut in as_completed(futures):
+                    point = by_key[fut.key]
+                    try:
+                        row = fut.result()
+                    except Exception as err:  # the worker died (KilledWorker, ...)
+                        row = dict(zip(KEY_COLUMNS, point.key(), strict=True))
+                        row.update(status="failed", reason=f"{type(err).__name__}: {err}")
+                    data = row.pop("trace_data", None)
+                    if data is not None:
+                        name = f"traces/{point.label()}.npz"
+                        _save_trace(out_dir / name, data)
+                        row["trace"] = name
+                    sweep.append(row)
+                    outcome.ran += 1
+                    if row["status"] != "ok":
+                        outcome.failed += 1
+                    bar.update()
+                    bar.set_postfix(failed=outcome.failed, refresh=False)
+            except BaseException:
+                client.cancel(futures)
+                raise
+            finally:
+                bar.close()
+    outcome.wall_time_s = time.perf_counter() - t0
+    if plot:
+        from cosim.analysis.sweep_plots import plot_sweep
+
+        outcome.plots = plot_sweep(out_dir)
+    return outcome
+
+
+__all__ = [
+    "SweepPoint",
+    "SweepOutcome",
+    "SweepFile",
+    "run_sweep",
+    "run_point",
+    "grid",
+    "parse_range",
+    "parse_list",
+    "load_sweep",
+    "load_trace",
+    "CSV_COLUMNS",
+]
