@@ -27,7 +27,7 @@ for _pkg in ("cosim", "pythonfmu"):
 from pythonfmu import DefaultExperiment, Fmi2Slave  # noqa: E402
 from pythonfmu.enums import Fmi2Status  # noqa: E402
 
-from cosim.errors import CosimError  # noqa: E402
+from cosim.errors import BearingContactError, CosimError  # noqa: E402
 from cosim.fmi.ports import (  # noqa: E402
     BEARING_GEOMETRY,
     BEARING_INPUTS,
@@ -36,6 +36,7 @@ from cosim.fmi.ports import (  # noqa: E402
     Ports,
     bearing_output_values,
     get_real,
+    invalid_output_values,
     set_real,
     state_from_bytes,
     state_to_bytes,
@@ -134,6 +135,13 @@ class ShortJournalBearing(Fmi2Slave):
         try:
             x, y, vx, vy, omega = (self._input(n) for n in ("x", "y", "vx", "vy", "omega"))
             film = film_force(self._journal_bearing(), x, y, vx, vy, omega)
+        except BearingContactError as err:
+            # Outside the film model's range: say so and answer NaN rather than
+            # raise (pythonfmu turns an exception into fmi2Fatal, after which
+            # the importer may not call the instance again).
+            self.log(f"{self.instance_name}: {err}; outputs are NaN", Fmi2Status.error)
+            self._out = invalid_output_values(self._journal_bearing(), x, y, vx, vy)
+            return self._out
         except CosimError as err:
             self.log(f"{self.instance_name}: {err}", Fmi2Status.error)
             raise

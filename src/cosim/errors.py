@@ -20,3 +20,8 @@ class BearingContactError(CosimError):
 
 class ConvergenceError(CosimError):
     """An iterative solution (Newton, coupling, equilibrium) did not converge."""
+
+
+class ComponentFailure(CosimError):
+    """A component can no longer be used (an FMU reported fmi2Fatal or crashed a
+    call): the run stops at once, without retrying the step."""

@@ -271,6 +271,20 @@ def bearing_output_values(film, x: float, y: float, vx: float, vy: float) -> dic
     return {k: float(v) for k, v in out.items()}
 
 
+def invalid_output_values(bearing, x: float, y: float, vx: float, vy: float) -> dict[str, float]:
+    """Bearing outputs for a journal state outside the film model (ε ≥ 1): NaN
+    forces and tangents, the true ε and h_min = C(1 − ε) (≤ 0), the inputs echoed."""
+    eps = math.hypot(x, y) / bearing.clearance
+    out = dict.fromkeys(
+        ("Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy", "p_max",
+         "attitude_angle"),
+        math.nan,
+    )  # fmt: skip
+    out.update(eps=eps, h_min=bearing.clearance * (1.0 - eps))
+    out.update(x_eval=x, y_eval=y, vx_eval=vx, vy_eval=vy)
+    return out
+
+
 # --------------------------------------------------------------------------
 # FMU state serialisation
 # --------------------------------------------------------------------------

@@ -16,11 +16,17 @@ from pathlib import Path
 import numpy as np
 from fmpy.fmi2 import FMU2Slave
 
-from cosim.errors import CosimError, InputError
+from cosim.errors import ComponentFailure, CosimError, InputError
 from cosim.io.archive import safe_extract
 from cosim.io.ssp import read_fmu_description
 
 N_BEARINGS = 4
+
+
+class NonFiniteOutput(CosimError):
+    """A component answered NaN or Inf (e.g. a bearing outside its model's range)."""
+
+
 BEARING_INPUTS = ("x", "y", "vx", "vy")
 BEARING_OUTPUTS = ("Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy")
 STRUCTURE_BEARING_INPUTS = (*BEARING_OUTPUTS, "x_eval", "y_eval", "vx_eval", "vy_eval")
@@ -75,6 +81,7 @@ class FMUInstance:
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.unzipdir = str(extraction_dir(self.path))
         self.calls = 0
+        self.dead = False
         self.fmu = FMU2Slave(
             guid=self.md.guid,
             unzipDirectory=self.unzipdir,
@@ -88,11 +95,20 @@ class FMUInstance:
         self._call("exitInitializationMode")
 
     def _call(self, method: str, *args, **kwargs):
+        if self.dead:
+            raise ComponentFailure(
+                f"FMU {self.name} ({self.path.name}) failed earlier and may not be called again"
+            )
         self.calls += 1
         try:
             return getattr(self.fmu, method)(*args, **kwargs)
         except Exception as err:  # fmpy raises FMICallException and friends
-            raise CosimError(f"FMU {self.name} ({self.path.name}): {method} failed: {err}") from err
+            status = getattr(err, "status", None)
+            message = f"FMU {self.name} ({self.path.name}): {method} failed: {err}"
+            if status is None or status >= 3:  # fmi2Fatal (or no status at all)
+                self.dead = True
+                raise ComponentFailure(message) from err
+            raise CosimError(message) from err
 
     def variable(self, name: str):
         try:
@@ -133,8 +149,11 @@ class FMUInstance:
         self._call("setReal", refs, [float(v) for v in values])
 
     def close(self) -> None:
-        """Terminate and free the instance (the shared extraction stays)."""
-        self.fmu.terminate()
+        """Terminate and free the instance (the shared extraction stays).
+
+        An instance that reported fmi2Fatal is only freed, as FMI 2.0 allows."""
+        if not self.dead:
+            self.fmu.terminate()
         self.fmu.freeInstance()
 
 
@@ -152,7 +171,7 @@ class FMUBearing:
         out = self.instance.get(self._out)
         if not np.all(np.isfinite(out)):
             bad = [n for n, v in zip(BEARING_OUTPUTS, out, strict=True) if not np.isfinite(v)]
-            raise CosimError(
+            raise NonFiniteOutput(
                 f"FMU {self.instance.name} returned non-finite {', '.join(bad)} at "
                 f"(x, y, vx, vy) = {tuple(float(v) for v in u)}"
             )

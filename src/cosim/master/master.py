@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cosim.errors import ConvergenceError, CosimError
+from cosim.errors import ComponentFailure, ConvergenceError, CosimError
 from cosim.master.components import BearingComponent, StructureComponent
 from cosim.master.convergence import Predictor, ScaledCriterion
 from cosim.master.coupling import Coupling
@@ -148,6 +148,7 @@ class CoSimulation:
             eps = np.hypot(u_next[:, 0], u_next[:, 1]) / self.clearances
             if np.all(eps < 0.999):
                 return u_next
+            self._clipped.update(int(b) + 1 for b in np.flatnonzero(eps >= 0.999))
             u_next = u + 0.5 * (u_next - u)
         return u_next
 
@@ -169,6 +170,7 @@ class CoSimulation:
 
     def _iterate(self, saved, t: float, h: float) -> int:
         criterion = self.criterion(h)
+        self._clipped: set[int] = set()
         u = self.predictor.predict(h).reshape(N_BEARINGS, 4)
         self.coupling.start_step()
         evals = self._evaluate(u)
@@ -203,16 +205,25 @@ class CoSimulation:
             evals = evals_out if reuse else self._evaluate(u_next)
             u = u_next
         self.structure.set_state(saved)
+        wall = (
+            f"; the structure pushed bearing(s) {sorted(self._clipped)} against the "
+            "clearance (eps -> 1)"
+            if self._clipped
+            else ""
+        )
         raise ConvergenceError(
             f"the {self.coupling.name} coupling did not converge in {self.max_iterations} "
-            f"iterations at t = {t:.6g} s, step {h:.3g} s (last residual {measure:.3g} x tolerance)"
+            f"iterations at t = {t:.6g} s, step {h:.3g} s (last residual {measure:.3g} x "
+            f"tolerance){wall}"
         )
 
     def advance(self, t: float, h: float, depth: int = 0) -> int:
         """Advance by h, halving the step on non-convergence; returns iterations."""
         try:
             return self.try_step(t, h)
-        except (ConvergenceError, CosimError) as err:
+        except ComponentFailure:
+            raise  # the component is gone: no retry
+        except CosimError as err:
             if depth >= self.max_halvings:
                 raise ConvergenceError(
                     f"step from t = {t:.6g} s failed after {depth} step halvings "
