@@ -40,6 +40,7 @@ BEARINGS = ("nonlinear", "linear")
 N_BEARINGS = 4
 TRACE_BEARINGS = (1, 3)
 TRACE_QUANTITIES = ("x", "y", "Fx", "Fy")
+SCHEDULER_TIMEOUT = "20s"  # to connect to an existing scheduler
 
 KEY_COLUMNS = ["speed", "torque", "unbalance", "bearing", "engine", "periods"]
 CSV_COLUMNS = (
@@ -405,7 +406,7 @@ class _Cluster:
             ) from err
         if self.scheduler:
             try:
-                self.client = Client(self.scheduler, timeout="20s")
+                self.client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT)
             except (OSError, TimeoutError) as err:
                 raise CosimError(
                     f"cannot reach the Dask scheduler at {self.scheduler!r} ({err}); "
@@ -419,7 +420,7 @@ class _Cluster:
                 n_workers=self.workers,
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=None,
+                dashboard_address=":0",  # no fixed port: other clusters may run
                 scheduler_port=0,
                 silence_logs=logging.ERROR,
                 env={"OMP_NUM_THREADS": one, "OPENBLAS_NUM_THREADS": one, "MKL_NUM_THREADS": one},

@@ -103,7 +103,7 @@ def plot_vs_speed(
                     marker="." if len(speed) < 30 else None)  # fmt: skip
             if failed.size:
                 any_failed = True
-                offset = 0.02 if bearing == "nonlinear" else 0.05
+                offset = 0.015 + 0.025 * (2 * i + (bearing == "linear"))
                 ax.plot(failed, np.full(failed.size, offset), "x", color=f"C{i}", ms=5,
                         transform=bottom, clip_on=False)  # fmt: skip
     if any_failed:
@@ -158,28 +158,39 @@ def plot_orbits(
     all_speeds = sorted({r["speed"] for r in rows})
     cmap = plt.get_cmap("viridis")
     norm = matplotlib.colors.Normalize(min(all_speeds), max(all_speeds) + 1e-9)
-    fig, axes = plt.subplots(2, 2, figsize=(11, 10))
+    fig, axes = plt.subplots(2, 2, figsize=(11, 10), layout="constrained")
     circle = np.linspace(0, 2 * np.pi, 361)
-    for col, bearing in enumerate(("nonlinear", "linear")):
-        sub = sorted(select(rows, bearing=bearing), key=lambda r: r["speed"])
-        for row_i, (b, clearance) in enumerate(zip((1, 3), clearances_um, strict=True)):
+    traces = {id(r): load_trace(out_dir, r) for r in rows}
+    for row_i, (b, clearance) in enumerate(zip((1, 3), clearances_um, strict=True)):
+        cap = 1.15 * clearance
+        pts = [np.hypot(0, 0)]
+        xs = [tr[f"b{b}_x"] * 1e6 for tr in traces.values() if tr is not None]
+        ys = [tr[f"b{b}_y"] * 1e6 for tr in traces.values() if tr is not None]
+        if xs:
+            x_all, y_all = np.concatenate(xs), np.concatenate(ys)
+            pts = [x_all.min(), x_all.max(), y_all.min(), y_all.max()]
+        lo_x, hi_x = np.clip(pts[0], -cap, cap), np.clip(pts[1 % len(pts)], -cap, cap)
+        lo_y, hi_y = np.clip(pts[2 % len(pts)], -cap, cap), np.clip(pts[-1], -cap, cap)
+        half = max(hi_x - lo_x, hi_y - lo_y, 0.05 * clearance) * 0.55
+        cx, cy = (lo_x + hi_x) / 2, (lo_y + hi_y) / 2
+        for col, bearing in enumerate(("nonlinear", "linear")):
+            sub = sorted(select(rows, bearing=bearing), key=lambda r: r["speed"])
             ax = axes[row_i, col]
             ax.plot(clearance * np.cos(circle), clearance * np.sin(circle), "k--", lw=0.8)
             outside = 0
             for r in sub:
-                tr = load_trace(out_dir, r)
+                tr = traces[id(r)]
                 if tr is None:
                     continue
                 x, y = tr[f"b{b}_x"] * 1e6, tr[f"b{b}_y"] * 1e6
                 outside += bool(np.any(np.hypot(x, y) > clearance))
                 ax.plot(x, y, lw=0.7, color=cmap(norm(r["speed"])))
-            lim = 1.15 * clearance
-            ax.set_xlim(-lim, lim)
-            ax.set_ylim(-lim, lim)
+            ax.set_xlim(cx - half, cx + half)
+            ax.set_ylim(cy - half, cy + half)
             ax.set_aspect("equal")
             ax.set_xlabel("x (µm)")
             ax.set_ylabel("y (µm)")
-            note = f" ({outside} orbits beyond the clearance, clipped)" if outside else ""
+            note = f"\n{outside} orbits beyond the clearance (clipped)" if outside else ""
             ax.set_title(f"bearing {b}, {bearing}{note}", fontsize=9)
             ax.grid(alpha=0.3)
     sm = matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap)

@@ -1,0 +1,184 @@
+"""cosim sweep: Dask runs, sweep.csv appended per point, resume, failures, --scheduler."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("distributed")
+
+import cosim.cli as cli  # noqa: E402
+from cosim.errors import InputError  # noqa: E402
+from cosim.sweep import (  # noqa: E402
+    CSV_COLUMNS,
+    SweepFile,
+    SweepPoint,
+    grid,
+    load_sweep,
+    parse_range,
+    read_sweep_rows,
+    run_sweep,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+# the CLI with the sweep and paper sub-commands registered (whether or not
+# cosim.cli lists them yet)
+CLI = (
+    "import sys, cosim.cli as c; "
+    "c._COMMANDS = tuple(dict.fromkeys(c._COMMANDS + ('sweep', 'paper'))); "
+    "sys.exit(c.main(sys.argv[1:]))"
+)
+
+
+def cosim_main(argv: list[str], monkeypatch) -> int:
+    monkeypatch.setattr(cli, "_COMMANDS", tuple(dict.fromkeys(cli._COMMANDS + ("sweep", "paper"))))
+    return cli.main(argv)
+
+
+def keys(path: Path) -> list[tuple]:
+    return [tuple(r[k] for k in CSV_COLUMNS[:6]) for r in read_sweep_rows(path)]
+
+
+def test_speed_ranges_include_stop_and_reject_nonsense():
+    assert parse_range("100:1200:100") == [100.0 * k for k in range(1, 13)]
+    assert parse_range("100:130:10") == [100.0, 110.0, 120.0, 130.0]
+    assert parse_range("0.5e-3,1e-3", "--unbalance") == [0.5e-3, 1e-3]
+    for bad in ("100:50:10", "1:2", "a,b", "100:200:0"):
+        with pytest.raises(InputError):
+            parse_range(bad)
+
+
+def test_tiny_sweep_through_dask_writes_csv_traces_and_plots(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "sw"
+    argv = ["sweep", "--speeds", "600:700:100", "--torques", "200", "--bearing",
+            "nonlinear,linear", "--unbalance", "0.5e-3", "--periods", "4", "--engine",
+            "monolithic", "--workers", "2", "--out", str(out), "--no-progress"]  # fmt: skip
+    assert cosim_main(argv, monkeypatch) == 0
+    rows = load_sweep(out / "sweep.csv")
+    assert len(rows) == 4
+    assert {r["status"] for r in rows} == {"ok"}
+    assert {(r["speed"], r["bearing"]) for r in rows} == {
+        (s, b) for s in (600.0, 700.0) for b in ("nonlinear", "linear")
+    }
+    for r in rows:
+        assert r["engine"] == "monolithic" and r["periods"] == 4
+        assert r["dynamic_factor"] > 1 and r["bearing_force_p2p_1"] > 0
+        assert 0 < r["eps_max_3"] < 1.5 and r["wall_time_s"] > 0
+        assert (out / r["trace"]).exists()
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert "R_vs_speed_torques_u0.5mm.png" in pngs
+    assert "p2p_b3_vs_speed_torques_u0.5mm.png" in pngs
+    assert "orbits_T200_u0.5mm.png" in pngs
+    assert "4 points, 4 run (0 failed)" in capsys.readouterr().out
+    # the same command again runs nothing
+    assert cosim_main(argv, monkeypatch) == 0
+    assert "0 run (0 failed), 4 already" in capsys.readouterr().out
+    assert len(load_sweep(out / "sweep.csv")) == 4
+
+
+def test_interrupted_sweep_reruns_only_the_missing_points(tmp_path):
+    out = tmp_path / "sw"
+    speeds = [300.0 + 50 * k for k in range(12)]
+    args = ["sweep", "--speeds", ",".join(f"{s:g}" for s in speeds), "--torques", "200",
+            "--bearing", "linear", "--periods", "24", "--engine", "monolithic",
+            "--workers", "1", "--out", str(out), "--no-progress", "--no-plots"]  # fmt: skip
+    proc = subprocess.Popen([sys.executable, "-c", CLI, *args], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    csv_path = out / "sweep.csv"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and proc.poll() is None:
+        if csv_path.exists() and len(csv_path.read_text().splitlines()) >= 3:  # header + 2
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)  # Ctrl-C
+    _, err = proc.communicate(timeout=60)
+    done = keys(csv_path)
+    assert proc.returncode == 130, err.decode()
+    assert 2 <= len(done) < len(speeds), "the sweep should have been stopped halfway"
+    assert len(set(done)) == len(done)
+    # a crash in the middle of writing a line: the cut line is dropped and that point reruns
+    with open(csv_path, "a") as f:
+        f.write("1250,200,0.0005,linear,monol")
+    points = grid(speeds, [200], [0.5e-3], ["linear"], "monolithic", 24)
+    outcome = run_sweep(points, out, workers=1, progress=False, plot=False)
+    assert outcome.skipped == len(done)
+    assert outcome.ran == len(speeds) - len(done)
+    final = keys(csv_path)
+    assert sorted(final) == sorted(p.key() for p in points)
+    assert {r["status"] for r in read_sweep_rows(csv_path)} == {"ok"}
+
+
+def test_scheduler_option_runs_on_an_existing_cluster(tmp_path, monkeypatch):
+    from distributed import Client, LocalCluster, get_task_stream
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=":0") as cluster, Client(cluster) as client:  # fmt: skip
+        with get_task_stream(client) as ts:
+            argv = ["sweep", "--speeds", "650,750", "--torques", "150", "--bearing", "linear",
+                    "--periods", "4", "--engine", "monolithic", "--out", str(tmp_path / "sw"),
+                    "--scheduler", cluster.scheduler_address, "--no-progress"]  # fmt: skip
+            assert cosim_main(argv, monkeypatch) == 0
+        ran = [t["key"] for t in ts.data if "cosim-point" in str(t["key"])]
+        assert len(ran) == 2
+        assert client.status == "running"  # the sweep closed its own client, not the cluster
+    rows = load_sweep(tmp_path / "sw" / "sweep.csv")
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+
+
+def test_unreachable_scheduler_is_a_clear_error(tmp_path, monkeypatch, capsys):
+    argv = ["sweep", "--speeds", "700", "--engine", "monolithic", "--periods", "2",
+            "--out", str(tmp_path / "sw"), "--scheduler", "tcp://127.0.0.1:9"]  # fmt: skip
+    monkeypatch.setattr("cosim.sweep.SCHEDULER_TIMEOUT", "2s")
+    assert cosim_main(argv, monkeypatch) == 2
+    assert "scheduler" in capsys.readouterr().err
+
+
+def test_failing_point_is_recorded_and_the_others_complete(tmp_path):
+    # 100 rad/s at 300 N·m drives the pinion journals into the wall (eps >= 1) at step ~198
+    bad = SweepPoint(100, 300, 0.5e-3, "nonlinear", "monolithic", 8)
+    good = [SweepPoint(s, 200, 0.5e-3, "nonlinear", "monolithic", 8) for s in (600, 800)]
+    outcome = run_sweep([bad, *good], tmp_path, workers=2, progress=False)
+    assert (outcome.ran, outcome.failed) == (3, 1)
+    rows = {r["speed"]: r for r in load_sweep(tmp_path / "sweep.csv")}
+    assert rows[100.0]["status"] == "failed"
+    assert "bearing wall" in rows[100.0]["reason"] and "eps" in rows[100.0]["reason"]
+    assert rows[100.0]["trace"] == ""
+    assert rows[600.0]["status"] == rows[800.0]["status"] == "ok"
+    assert (tmp_path / "R_vs_speed_torques_u0.5mm.png").exists()  # plotted with the gap
+    # failed points are not rerun by default, only with retry_failed
+    again = run_sweep([bad, *good], tmp_path, workers=1, progress=False, plot=False)
+    assert (again.ran, again.skipped) == (0, 3)
+    retry = run_sweep([bad, *good], tmp_path, workers=1, progress=False, plot=False,
+                      retry_failed=True)  # fmt: skip
+    assert (retry.ran, retry.failed, retry.skipped) == (1, 1, 2)
+    assert len(load_sweep(tmp_path / "sweep.csv")) == 3
+
+
+def test_kept_results_and_the_cosim_engine(tmp_path):
+    point = SweepPoint(700, 200, 0.5e-3, "nonlinear", "cosim", 1)
+    outcome = run_sweep([point], tmp_path, workers=1, keep_results=True, progress=False,
+                        plot=False)  # fmt: skip
+    assert outcome.failed == 0
+    (row,) = load_sweep(tmp_path / "sweep.csv")
+    assert row["engine"] == "cosim" and row["status"] == "ok" and row["steps"] == 33
+    run_dir = Path(row["run_dir"])
+    assert (run_dir / "results.csv").exists() and (run_dir / "summary.json").exists()
+
+
+def test_sweep_file_refuses_a_foreign_csv(tmp_path):
+    (tmp_path / "sweep.csv").write_text("a,b,c\n1,2,3\n")
+    with pytest.raises(InputError, match="not a sweep.csv"):
+        SweepFile(tmp_path / "sweep.csv")
+
+
+def test_bad_sweep_arguments_exit_2(tmp_path, monkeypatch, capsys):
+    argv = ["sweep", "--speeds", "700", "--bearing", "stiff", "--out", str(tmp_path)]
+    assert cosim_main(argv, monkeypatch) == 2
+    assert "--bearing" in capsys.readouterr().err
+    assert not os.path.exists(tmp_path / "sweep.csv")
