@@ -475,10 +475,17 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
         "Paper: §3 and Figs. 4–12 of the seed paper (gear–shaft–journal-bearing "
         "interactions, linear vs non-linear bearing theories).\n")  # fmt: skip
     add("## Run\n")
-    add(f"- engine: **{plan.engine}** for the sweep"
-        + (" (the FMU co-simulation costs ~5× the monolithic solver per run; a full paper "
-           "sweep through FMUs would take hours on 2 cores, see below for the one-point "
-           "engine cross-check)" if plan.engine == "monolithic" else "") + ";")  # fmt: skip
+    ref_rows = select(rows, speed=plan.speed_ref, torque=plan.torque_ref,
+                      unbalance=plan.unbalance_ref, bearing="nonlinear")  # fmt: skip
+    cost = {r["engine"]: r["wall_time_s"] for r in ref_rows if r["status"] == "ok"}
+    ratio = cost["cosim"] / cost["monolithic"] if {"cosim", "monolithic"} <= set(cost) else None
+    why = ""
+    if plan.engine == "monolithic":
+        why = (" — the FMU co-simulation gives the same numbers (cross-check below) but costs "
+               + (f"{ratio:.1f}×" if ratio else "several times") + " the monolithic solver per "
+               "run here, so the full sweep through FMUs would not fit the 15-minute target on "
+               "2 cores")  # fmt: skip
+    add(f"- engine: **{plan.engine}** for the sweep{why};")
     add(
         f"- points: {len(rows)} in sweep.csv, {len(ok)} ok, {n_failed} failed; "
         f"{info.get('ran', '?')} run by this call, {info.get('skipped', '?')} already there;"
@@ -619,6 +626,18 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
         f"physical meaning — the 8-coefficient model knows no wall): "
         f"{obs['linear_through_wall'][0]} of {obs['linear_through_wall'][1]}.\n"
     )
+    pv = obs["p2p_lin_vs_nl"]
+    hi1 = [pv[("torque", t, 1)][1] for t in plan.torques]
+    hi3 = [pv[("torque", t, 3)][1] for t in plan.torques]
+    lo3 = [pv[("torque", t, 3)][0] for t in plan.torques]
+    hu3 = [pv[("unbalance", u, 3)][1] for u in plan.unbalances]
+    add(f"Summary: at the upper speeds the median difference is {', '.join(map(_pct, hi1))} "
+        f"on bearing 1 and {', '.join(map(_pct, hi3))} on bearing 3 for C = "
+        f"{', '.join(f'{t:g}' for t in plan.torques)} N·m (lower speeds, bearing 3: "
+        f"{', '.join(map(_pct, lo3))}); on bearing 3 for m·e = "
+        f"{', '.join(f'{u * 1e3:g}' for u in plan.unbalances)} mm: {', '.join(map(_pct, hu3))}. "
+        "The paper's pattern is: close on the pinion shaft, divergence on the gear shaft "
+        "growing with speed, load and unbalance; compare the rows above with it.\n")  # fmt: skip
     for fid, cap in (
         ("fig07", "Fig. 7 — peak-to-peak |F1| vs speed, torques"),
         ("fig08", "Fig. 8 — peak-to-peak |F3| vs speed, torques"),
