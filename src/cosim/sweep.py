@@ -478,6 +478,12 @@ def run_sweep(
     outcome = SweepOutcome(out_dir, total=len(unique), skipped=len(unique) - len(todo))
     keep, trace = _as_predicate(keep_results), _as_predicate(traces)
     t0 = time.perf_counter()
+    if todo and scheduler is None:
+        # build / pack the paper's FMUs and SSP once here rather than in every worker
+        from cosim.io.ssp import paper_system_path
+
+        for bearing in sorted({p.bearing for p in todo if p.engine == "cosim"}):
+            paper_system_path(bearing)
     if todo:
         from tqdm.auto import tqdm
 
