@@ -266,7 +266,7 @@ def plot_reference(run_dir: Path, params: SystemParameters, out_dir: Path) -> tu
             label=f"mesh frequency {f_mesh:.0f} Hz (and harmonics)" if k == 1 else None,
         )
     ax.set_xlim(0, 3.3 * f_mesh)
-    ax.set_ylim(bottom=max(1e-3, amp.max() * 1e-6))
+    ax.set_ylim(bottom=max(1e-3, amp.max() * 1e-4))
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("amplitude of |F1| (N)")
     ax.set_title(f"spectrum of |F1|, last {n_rev} revolutions (Hann window)")
