@@ -71,6 +71,9 @@ def test_tiny_sweep_through_dask_writes_csv_traces_and_plots(tmp_path, monkeypat
         assert r["dynamic_factor"] > 1 and r["bearing_force_p2p_1"] > 0
         assert 0 < r["eps_max_3"] < 1.5 and r["wall_time_s"] > 0
         assert (out / r["trace"]).exists()
+        # runs shorter than a gear revolution: the gear-revolution window is the whole run
+        assert r["gear_rev_window"] == 4 * 32
+        assert r["bearing_force_p2p_gear_rev_3"] >= r["bearing_force_p2p_3"] > 0
     pngs = sorted(p.name for p in out.glob("*.png"))
     assert "R_vs_speed_torques_u0.5mm.png" in pngs
     assert "p2p_b3_vs_speed_torques_u0.5mm.png" in pngs

@@ -9,9 +9,9 @@ file. A point whose run fails (e.g. a journal driven into its bearing wall,
 
 Per point, the client can also keep
 
-- a *trace* ``traces/<label>.npz``: the last pinion revolution of bearings 1
-  and 3 (``time`` s, ``b{b}_x``, ``b{b}_y`` m, ``b{b}_Fx``, ``b{b}_Fy`` N),
-  what the orbit figures need;
+- a *trace* ``traces/<label>.npz``: the last pinion revolution of bearing 1
+  (``time`` s, ``b1_x``, ``b1_y`` m, ``b1_Fx``, ``b1_Fy`` N) and the last gear
+  revolution of bearing 3 (``time_b3``, ``b3_*``), what the orbit figures need;
 - the run folder ``runs/<label>/`` (results.csv, summary.json) when asked.
 
 Workers of an existing cluster (``scheduler=ADDRESS``) must have ``cosim``
@@ -48,13 +48,17 @@ CSV_COLUMNS = (
     + ["status", "dynamic_factor"]
     + [f"bearing_force_p2p_{b}" for b in range(1, N_BEARINGS + 1)]
     + [f"bearing_force_max_{b}" for b in range(1, N_BEARINGS + 1)]
+    + [f"bearing_force_p2p_gear_rev_{b}" for b in range(1, N_BEARINGS + 1)]
     + [f"eps_max_{b}" for b in range(1, N_BEARINGS + 1)]
-    + ["steps", "coupling_iterations_mean", "wall_time_s", "trace", "run_dir", "reason"]
+    + ["gear_rev_window", "steps", "coupling_iterations_mean", "wall_time_s", "trace", "run_dir"]
+    + ["reason"]
 )
 NUMERIC_COLUMNS = {
     "speed", "torque", "unbalance", "periods", "dynamic_factor", "steps",
     "coupling_iterations_mean", "wall_time_s",
-    *(f"{q}_{b}" for q in ("bearing_force_p2p", "bearing_force_max", "eps_max")
+    "gear_rev_window",
+    *(f"{q}_{b}" for q in ("bearing_force_p2p", "bearing_force_max", "eps_max",
+                           "bearing_force_p2p_gear_rev")
       for b in range(1, N_BEARINGS + 1)),
 }  # fmt: skip
 
@@ -177,18 +181,39 @@ def _summary_fields(summary: dict) -> dict:
     return row
 
 
-def _trace(results_csv: Path, steps_per_revolution: int) -> dict[str, np.ndarray] | None:
+def _post_process(
+    results_csv: Path, params, trace: bool
+) -> tuple[dict, dict[str, np.ndarray] | None]:
+    """Gear-revolution peak-to-peak forces and, if asked, the trace of a finished run.
+
+    The gear turns z2/z1 ≈ 6 times slower than the pinion, so its unbalance
+    cycle (and the slowest periodicity of the mesh) spans one *gear*
+    revolution: ``bearing_force_p2p_gear_rev_b`` is the peak-to-peak of |F_b|
+    (N) over the last gear revolution of the run (or the whole run if shorter;
+    ``gear_rev_window`` = that window in steps). The trace holds the last pinion
+    revolution of bearing 1 (``time``, ``b1_*``) and the same gear-revolution
+    window of bearing 3 (``time_b3``, ``b3_*``).
+    """
     from cosim.io.results import read_results
 
-    if not results_csv.exists():
-        return None
     data = read_results(results_csv)
-    last = slice(max(0, len(data["time"]) - steps_per_revolution - 1), None)
-    trace = {"time": data["time"][last]}
-    for b in TRACE_BEARINGS:
-        for q in TRACE_QUANTITIES:
-            trace[f"b{b}_{q}"] = data[f"b{b}_{q}"][last]
-    return trace
+    n = len(data["time"])
+    spr = params.steps_per_mesh_period * params.gear.teeth_pinion
+    per_gear = round(spr * params.gear.teeth_gear / params.gear.teeth_pinion)
+    window = min(per_gear, n - 1)
+    gear = slice(n - window - 1, None)
+    row: dict = {"gear_rev_window": window}
+    for b in range(1, N_BEARINGS + 1):
+        norm = np.hypot(data[f"b{b}_Fx"][gear], data[f"b{b}_Fy"][gear])
+        row[f"bearing_force_p2p_gear_rev_{b}"] = float(norm.max() - norm.min())
+    if not trace:
+        return row, None
+    pinion = slice(max(0, n - spr - 1), None)
+    out = {"time": data["time"][pinion], "time_b3": data["time"][gear]}
+    for q in TRACE_QUANTITIES:
+        out[f"b1_{q}"] = data[f"b1_{q}"][pinion]
+        out[f"b3_{q}"] = data[f"b3_{q}"][gear]
+    return row, out
 
 
 def run_point(
@@ -203,7 +228,8 @@ def run_point(
         point: the point.
         run_dir: folder to keep results.csv and summary.json in; None = a
             temporary folder removed afterwards.
-        trace: return the last pinion revolution of bearings 1 and 3.
+        trace: return the trace (last pinion revolution of bearing 1, last gear
+            revolution of bearing 3).
         base: :class:`~cosim.physics.structure.SystemParameters` the point's
             speed, torque and unbalance override (monolithic engine; None =
             the paper's system). The cosim engine runs the paper's SSP system.
@@ -248,9 +274,11 @@ def run_point(
                     row.update(_summary_fields(json.loads(summary_file.read_text())))
                 except ValueError:
                     pass
-        if trace and row["status"] == "ok":
-            n_rev = params.steps_per_mesh_period * params.gear.teeth_pinion
-            row["trace_data"] = _trace(out / "results.csv", n_rev)
+        if row["status"] == "ok" and (out / "results.csv").exists():
+            extra, data = _post_process(out / "results.csv", params, trace)
+            row.update(extra)
+            if data is not None:
+                row["trace_data"] = data
     finally:
         if not run_dir:
             shutil.rmtree(out, ignore_errors=True)

@@ -53,9 +53,9 @@ class PaperPlan:
 
     @classmethod
     def quick(cls, engine: str = "monolithic") -> PaperPlan:
-        """A coarse version: every 100 rad/s, 78 mesh periods (3 pinion revolutions)."""
+        """A coarse version: every 100 rad/s, 160 mesh periods (just over one gear revolution)."""
         speeds = tuple(float(s) for s in range(100, 1201, 100))
-        return cls(speeds=speeds, orbit_speeds=speeds, periods=78, engine=engine, label="quick")
+        return cls(speeds=speeds, orbit_speeds=speeds, periods=160, engine=engine, label="quick")
 
     def points(self) -> list[SweepPoint]:
         """Every sweep point the figures need."""
@@ -296,13 +296,13 @@ def plot_figures(out_dir: Path, rows: list[dict], plan: PaperPlan) -> dict[str, 
     specs = {
         "fig06": ("dynamic_factor", "torque", dict(unbalance=u0),
                   "Fig. 6 — R vs pinion speed for several torques (m·e = 0.5 mm)"),
-        "fig07": ("bearing_force_p2p_1", "torque", dict(unbalance=u0),
+        "fig07": ("bearing_force_p2p_gear_rev_1", "torque", dict(unbalance=u0),
                   "Fig. 7 — peak-to-peak |F| in bearing 1 (pinion shaft), several torques"),
-        "fig08": ("bearing_force_p2p_3", "torque", dict(unbalance=u0),
+        "fig08": ("bearing_force_p2p_gear_rev_3", "torque", dict(unbalance=u0),
                   "Fig. 8 — peak-to-peak |F| in bearing 3 (gear shaft), several torques"),
-        "fig09": ("bearing_force_p2p_3", "unbalance", dict(torque=t0),
+        "fig09": ("bearing_force_p2p_gear_rev_3", "unbalance", dict(torque=t0),
                   f"Fig. 9 — peak-to-peak |F| in bearing 3, several unbalances (C = {t0:g} N·m)"),
-        "fig09_b1": ("bearing_force_p2p_1", "unbalance", dict(torque=t0),
+        "fig09_b1": ("bearing_force_p2p_gear_rev_1", "unbalance", dict(torque=t0),
                      f"peak-to-peak |F| in bearing 1, several unbalances (C = {t0:g} N·m)"),
         "fig10": ("dynamic_factor", "unbalance", dict(torque=t0),
                   f"Fig. 10 — R vs pinion speed, several unbalances (C = {t0:g} N·m)"),
@@ -399,7 +399,7 @@ def observations(rows: list[dict], plan: PaperPlan) -> dict:
                                                     float(np.nanmean(v)), int(ok.sum()),
                                                     int(failed.size))  # fmt: skip
         for b in (1, 3):
-            s, a, c = _paired(grid_rows, f"bearing_force_p2p_{b}", torque=t, unbalance=u0)
+            s, a, c = _paired(grid_rows, f"bearing_force_p2p_gear_rev_{b}", torque=t, unbalance=u0)
             split = np.median(np.asarray(plan.speeds))
             lo, hi = s <= split, s > split
             obs["p2p_lin_vs_nl"][("torque", t, b)] = (
@@ -408,7 +408,7 @@ def observations(rows: list[dict], plan: PaperPlan) -> dict:
             )  # fmt: skip
     for u in plan.unbalances:
         for b in (1, 3):
-            s, a, c = _paired(grid_rows, f"bearing_force_p2p_{b}", torque=t0, unbalance=u)
+            s, a, c = _paired(grid_rows, f"bearing_force_p2p_gear_rev_{b}", torque=t0, unbalance=u)
             split = np.median(np.asarray(plan.speeds))
             lo, hi = s <= split, s > split
             obs["p2p_lin_vs_nl"][("unbalance", u, b)] = (
@@ -513,8 +513,12 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
         "soft torsional load coupling (1e4 N·m/rad) at the output; unbalance (shaft + wheel "
         "mass)·e·Ω² at the wheel nodes; start from static equilibrium at rest (the transient "
         "of Fig. 4a); gravity off. Summary figures: R = max mesh force over the second half "
-        "of the run / max quasi-static mesh force; bearing-force peak-to-peak over the last "
-        "pinion revolution. The torque of Figs. 9–10 is not given: "
+        "of the run / max quasi-static mesh force. Bearing-force peak-to-peak (Figs. 7–9): "
+        "over the last *gear* revolution (z2/z1 = 6.04 pinion revolutions, 5024 steps), "
+        "because the gear's unbalance turns at the gear speed — the run summary's "
+        "last-pinion-revolution value (`bearing_force_p2p_b` in sweep.csv) sees only a sixth "
+        "of that cycle and under-reads the gear-shaft bearings; the paper does not say which "
+        "window it used. The torque of Figs. 9–10 is not given: "
         f"{plan.torque_ref:g} N·m is used. A run whose journal reaches its bearing wall "
         "(ε ≥ 1, outside the short-bearing film model) stops and is a gap in the curves, "
         "marked x on the speed axis.\n")  # fmt: skip
@@ -612,7 +616,8 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
         "gear shaft as speed, load and unbalance grow (Figs. 7, 8, 9)\n"
     )
     add(
-        "Relative difference of the peak-to-peak film force |Δp2p| / p2p_nl: median over the "
+        "Relative difference of the peak-to-peak film force over the last gear revolution, "
+        "|Δp2p| / p2p_nl: median over the "
         "lower and the upper half of the speed range, and the max:\n"
     )
     add("| varied | value | bearing | median, low speeds | median, high speeds | max | speeds |")

@@ -28,7 +28,9 @@ QUANTITIES = {
     "bearing_force_p2p_2": "peak-to-peak |F2| (N)",
     "bearing_force_p2p_3": "peak-to-peak |F3| (N)",
     "bearing_force_p2p_4": "peak-to-peak |F4| (N)",
-}
+    **{f"bearing_force_p2p_gear_rev_{b}": f"peak-to-peak |F{b}| over the last gear revolution (N)"
+       for b in range(1, 5)},
+}  # fmt: skip
 VARY_LABEL = {"torque": "C = {:g} N·m", "unbalance": "m·e = {:g} mm"}
 
 
@@ -89,7 +91,7 @@ def plot_vs_speed(
     if not rows:
         return None
     values = sorted({r[vary] for r in rows})
-    fig, ax = plt.subplots(figsize=(9, 5))
+    fig, ax = plt.subplots(figsize=(10, 6.5))
     bottom = blended_transform_factory(ax.transData, ax.transAxes)
     any_failed = False
     for i, v in enumerate(values):
@@ -112,7 +114,7 @@ def plot_vs_speed(
     ax.set_ylabel(QUANTITIES.get(quantity, quantity))
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
+    ax.legend(fontsize=8, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.13))
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)
@@ -129,7 +131,10 @@ def plot_orbits(
     clearances_um: tuple[float, float] | None = None,
     **fixed,
 ) -> Path | None:
-    """Last-revolution orbits of bearings 1 and 3 for several speeds (Figs. 11, 12).
+    """Orbits of bearings 1 and 3 for several speeds (Figs. 11, 12).
+
+    Bearing 1 over the last pinion revolution, bearing 3 over the last gear
+    revolution (its shaft turns z2/z1 times slower).
 
     A 2 × 2 grid: bearing 1 / bearing 3 × non-linear / linear; one colour per
     speed (rad/s); the clearance circle dashed. Orbits in µm, absolute
@@ -191,7 +196,8 @@ def plot_orbits(
             ax.set_xlabel("x (µm)")
             ax.set_ylabel("y (µm)")
             note = f"\n{outside} orbits beyond the clearance (clipped)" if outside else ""
-            ax.set_title(f"bearing {b}, {bearing}{note}", fontsize=9)
+            window = "last pinion revolution" if b == 1 else "last gear revolution"
+            ax.set_title(f"bearing {b}, {bearing} ({window}){note}", fontsize=9)
             ax.grid(alpha=0.3)
     sm = matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(sm, ax=axes, shrink=0.6, label="pinion speed ω (rad/s)")
@@ -206,18 +212,19 @@ def plot_sweep(out_dir: Path) -> list[Path]:
     """All the standard plots of ``out_dir/sweep.csv``; returns the PNG paths.
 
     Per engine and unbalance: R and the peak-to-peak forces of bearings 1 and
-    3 against speed for every torque (Figs. 6–8). Per engine and torque with
-    more than one unbalance: the same for every unbalance (Figs. 9, 10).
+    3 (over the last gear revolution) against speed for every torque
+    (Figs. 6–8). Per engine and torque with more than one unbalance: the
+    same for every unbalance (Figs. 9, 10).
     Per engine, torque and unbalance with traces: the orbits (Figs. 11, 12).
     """
     out_dir = Path(out_dir)
     rows = load_sweep(out_dir / "sweep.csv")
     paths: list[Path | None] = []
-    quantities = ("dynamic_factor", "bearing_force_p2p_1", "bearing_force_p2p_3")
+    quantities = ("dynamic_factor", "bearing_force_p2p_gear_rev_1", "bearing_force_p2p_gear_rev_3")
     short = {
         "dynamic_factor": "R",
-        "bearing_force_p2p_1": "p2p_b1",
-        "bearing_force_p2p_3": "p2p_b3",
+        "bearing_force_p2p_gear_rev_1": "p2p_b1",
+        "bearing_force_p2p_gear_rev_3": "p2p_b3",
     }
     for engine in sorted({r["engine"] for r in rows}):
         er = select(rows, engine=engine)

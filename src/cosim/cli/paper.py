@@ -19,7 +19,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--quick",
         action="store_true",
-        help="coarse version: every 100 rad/s, 78 mesh periods (a couple of minutes)",
+        help="coarse version: every 100 rad/s, 160 mesh periods (a few minutes)",
     )
     p.add_argument(
         "--engine",
