@@ -56,6 +56,7 @@ from typing import NamedTuple
 import numpy as np
 
 from cosim.errors import BearingContactError, InputError
+from cosim.physics._jit import njit
 
 __all__ = [
     "EPS_STATIC_MAX",
@@ -76,6 +77,12 @@ EPS_STATIC_MAX = 0.999
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
+# status codes of the compiled closed form (_film_core)
+_FILM_OK = 0
+_FILM_BAD_POSITION = 1  # x or y not finite
+_FILM_CONTACT = 2  # eps >= 1
+_FILM_BAD_STATE = 3  # velocity or speed not finite
+_FILM_NOT_FINITE = 4  # non-finite result (too close to the wall)
 #: interior samples of the active arc used to bracket the pressure peak
 _P_SAMPLES = 6
 
@@ -188,25 +195,39 @@ def _contact_error(eps: float, clearance: float) -> BearingContactError:
     )
 
 
-def _kernel(
-    radius: float,
-    length: float,
-    clearance: float,
-    mu: float,
-    x: float,
-    y: float,
-    vx: float,
-    vy: float,
-    omega: float,
-    peak_pressure: bool = True,
-) -> FilmState:
-    """Closed-form film force and tangents for one state (floats only)."""
-    e = math.hypot(x, y)
+@njit
+def _norm(x, y):
+    """√(x² + y²): the same bits compiled and in Python (math.hypot is not: numba
+    calls the C library's, CPython has its own, and they differ in the last bit
+    now and then); math.hypot where the squares overflow or underflow, or for
+    NaN and infinite inputs."""
+    r = math.sqrt(x * x + y * y)
+    if r != r or r == math.inf or (r < 1e-150 and (x != 0.0 or y != 0.0)):
+        return math.hypot(x, y)
+    return r
+
+
+@njit
+def _film_failure(status, eps):
+    nan = math.nan
+    return (status, nan, nan, nan, nan, nan, nan, nan, nan, nan, eps, nan, nan)
+
+
+@njit
+def _film_core(radius, length, clearance, mu, x, y, vx, vy, omega, peak_pressure):
+    """Closed-form film force and tangents for one state (floats only; compiled).
+
+    Returns (status, fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cyy, eps, h_min,
+    p_max); K is not symmetric, C is (cyx = cxy). status is _FILM_OK or one
+    of the _FILM_* failure codes, which :func:`_film_error` turns into the
+    user error; the numbers are then NaN except eps.
+    """
+    e = _norm(x, y)
     eps = e / clearance
     if not eps < 1.0:
         if eps != eps:
-            raise InputError(f"journal position must be finite, got x = {x!r}, y = {y!r} (m)")
-        raise _contact_error(eps, clearance)
+            return _film_failure(_FILM_BAD_POSITION, eps)
+        return _film_failure(_FILM_CONTACT, eps)
     if e > 0.0:
         c0 = x / e
         s0 = y / e
@@ -218,12 +239,9 @@ def _kernel(
     # g = a sin(theta) - b cos(theta) in the eccentricity frame (theta = psi - theta0)
     a = big_a * c0 + big_b * s0
     b = big_b * c0 - big_a * s0
-    gmag = math.hypot(a, b)
+    gmag = _norm(a, b)
     if not math.isfinite(gmag):
-        raise InputError(
-            f"journal state must be finite, got vx = {vx!r}, vy = {vy!r} (m/s), "
-            f"omega = {omega!r} (rad/s)"
-        )
+        return _film_failure(_FILM_BAD_STATE, eps)
     r2 = (1.0 - eps) * (1.0 + eps)
     r = math.sqrt(r2)
     e2 = eps * eps
@@ -313,16 +331,88 @@ def _kernel(
     if peak_pressure:
         check += p_max
     if not math.isfinite(check):
-        raise BearingContactError(
-            f"film force is not finite at eps = {eps:.17g} (radial clearance {clearance:.6g} m); "
-            "the journal is too close to the bearing wall"
+        return _film_failure(_FILM_NOT_FINITE, eps)
+    return (_FILM_OK, fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cyy, eps, clearance - e, p_max)
+
+
+def _film_error(status: int, eps: float, clearance: float, x, y, vx, vy, omega) -> Exception:
+    """The user error for a failure code of :func:`_film_core` (messages as always)."""
+    if status == _FILM_BAD_POSITION:
+        return InputError(f"journal position must be finite, got x = {x!r}, y = {y!r} (m)")
+    if status == _FILM_CONTACT:
+        return _contact_error(eps, clearance)
+    if status == _FILM_BAD_STATE:
+        return InputError(
+            f"journal state must be finite, got vx = {vx!r}, vy = {vy!r} (m/s), "
+            f"omega = {omega!r} (rad/s)"
         )
-    return FilmState(fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cxy, cyy, eps, clearance - e, p_max)
+    return BearingContactError(
+        f"film force is not finite at eps = {eps:.17g} (radial clearance {clearance:.6g} m); "
+        "the journal is too close to the bearing wall"
+    )
 
 
-def _peak_pressure(
-    eps: float, r: float, ct1: float, st1: float, c1: float, s1: float, dnu: float
-) -> float:
+def _kernel(
+    radius: float,
+    length: float,
+    clearance: float,
+    mu: float,
+    x: float,
+    y: float,
+    vx: float,
+    vy: float,
+    omega: float,
+    peak_pressure: bool = True,
+) -> FilmState:
+    """Closed-form film force and tangents for one state (floats only).
+
+    Raises:
+        BearingContactError: eps >= 1 or a non-finite result near the wall.
+        InputError: non-finite state.
+    """
+    r = _film_core(radius, length, clearance, mu, x, y, vx, vy, omega, peak_pressure)
+    if r[0] != _FILM_OK:
+        raise _film_error(r[0], r[10], clearance, x, y, vx, vy, omega)
+    _, fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cyy, eps, h_min, p_max = r
+    return FilmState(fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cxy, cyy, eps, h_min, p_max)
+
+
+@njit
+def _film_bearings(params, q, qdot, out):
+    """Film force and tangents of several bearings at once (compiled).
+
+    Args:
+        params: (nb, 5) rows (radius m, length m, clearance m, viscosity Pa·s,
+            speed rad/s). q, qdot: (nb, 2) journal positions (m) and
+            velocities (m/s). out: (nb, 10) filled with Fx, Fy, Kxx, Kxy,
+            Kyx, Kyy, Cxx, Cxy, Cyx, Cyy per bearing (N, N/m, N·s/m).
+
+    Returns:
+        (status, b): _FILM_OK and -1, or the failure code of the first
+        failing bearing b (its row of ``out`` is then undefined).
+    """
+    for b in range(params.shape[0]):
+        r = _film_core(
+            params[b, 0], params[b, 1], params[b, 2], params[b, 3],
+            q[b, 0], q[b, 1], qdot[b, 0], qdot[b, 1], params[b, 4], False,
+        )  # fmt: skip
+        if r[0] != _FILM_OK:
+            return r[0], b
+        out[b, 0] = r[1]
+        out[b, 1] = r[2]
+        out[b, 2] = r[3]
+        out[b, 3] = r[4]
+        out[b, 4] = r[5]
+        out[b, 5] = r[6]
+        out[b, 6] = r[7]
+        out[b, 7] = r[8]
+        out[b, 8] = r[8]
+        out[b, 9] = r[9]
+    return _FILM_OK, -1
+
+
+@njit
+def _peak_pressure(eps, r, ct1, st1, c1, s1, dnu):
     """max over the active arc of P(ν) = (1 + ε cos ν)² (α sin ν − γ cos ν − γ ε).
 
     P is sin(θ − θ1)/(1 − ε cos θ)³ × (1 − ε²)³ written in the ν variable;
@@ -366,6 +456,7 @@ def _peak_pressure(
         t = k * step
         if curv < 0.0:
             t += 0.5 * step * (vm - vp) / curv
+        dt = 0.0  # set (and only read) when dq < 0
         for _ in range(60):
             nu = nu1 + t
             c = math.cos(nu)

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from cosim.errors import InputError
+from cosim.physics._jit import njit
 
 __all__ = [
     "ContactPoints",
@@ -631,6 +632,43 @@ class QuasiStaticTE:
 
 
 # ---------------------------------------------------------------- mesh model
+@njit
+def _slice_forces(z, e, wz, slices, q0, q1):
+    """The thin-slice loop (compiled): unilateral slice forces for δ = q0 + z q1 − e.
+
+    Args:
+        z, e: (N,) slice positions (m) and deviations (m), line by line with
+            ``slices`` points per line; wz: (3, N) rows w, w z, w z² (N/m, N, N·m).
+        q0 (m), q1 (m/m): mesh approach and its gradient across the face.
+
+    Returns:
+        (Σ w δ⁺ N, Σ w z δ⁺ N·m, Σ w, Σ w z, Σ w z² over active slices,
+        active slices, lines with an active slice).
+    """
+    f0 = 0.0
+    f1 = 0.0
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    n_active = 0
+    lines = 0
+    for start in range(0, z.shape[0], slices):
+        line_active = 0
+        for i in range(start, start + slices):
+            delta = q0 + q1 * z[i] - e[i]
+            if delta > 0.0:
+                f0 += wz[0, i] * delta
+                f1 += wz[1, i] * delta
+                s0 += wz[0, i]
+                s1 += wz[1, i]
+                s2 += wz[2, i]
+                line_active += 1
+        if line_active:
+            n_active += line_active
+            lines += 1
+    return f0, f1, s0, s1, s2, n_active, lines
+
+
 @dataclass
 class MeshModel:
     """Velex-Maatar thin-slice mesh of a spur pair.
@@ -688,14 +726,19 @@ class MeshModel:
         d["z_slices"] = -0.5 * b + (np.arange(self.slices) + 0.5) * d["slice_width"]
         d["_e_lead"] = self.deviations.lead(p, d["z_slices"])
         d["_max_lines"] = int(math.floor(p.contact_ratio)) + 1
+        # per-angle constants of the kinematics, and the point arrays that only
+        # depend on the number of lines (shared, read-only)
+        d["_kin"] = (p.base_pitch, p.base_radius_pinion, p.path_start, p.path_length)
+        dev = self.deviations
+        d["_has_profile"] = dev.tip_relief_pinion > 0 or dev.tip_relief_gear > 0
+        d["_line_arrays"] = {}
         d["_ready"] = True
 
     # ---------------------------------------------------------- kinematics
     def _lines(self, pinion_angle):
         """Line positions (m), global line ids (int) for one pinion angle (rad)."""
-        p = self.pair
-        pb = p.base_pitch
-        xi = p.base_radius_pinion * pinion_angle + self.phase
+        pb, rb1, s_a, g_alpha = self._kin
+        xi = rb1 * pinion_angle + self.phase
         j0 = math.floor(xi / pb)
         d0 = xi - j0 * pb
         if d0 >= pb:  # rounding guard
@@ -704,10 +747,28 @@ class MeshModel:
         elif d0 < 0.0:
             d0 += pb
             j0 -= 1
-        k = np.arange(self._max_lines)
-        d = d0 + k * pb
-        keep = d < p.path_length
-        return p.path_start + d[keep], j0 - k[keep]
+        s_line, ids = [], []
+        for k in range(self._max_lines):
+            d = d0 + k * pb
+            if d < g_alpha:
+                s_line.append(s_a + d)
+                ids.append(j0 - k)
+        return np.array(s_line), np.array(ids, dtype=int)
+
+    def _point_arrays(self, n_lines: int):
+        """(z, w, wz, line) of n_lines full lines; cached, read-only."""
+        arrays = self._line_arrays.get(n_lines)
+        if arrays is None:
+            ns = self.slices
+            z = np.tile(self.z_slices, n_lines)
+            w = np.full(z.shape, self.slice_stiffness)
+            wz = np.stack((w, w * z, w * z * z))
+            line = np.repeat(np.arange(n_lines), ns)
+            arrays = (z, w, wz, line)
+            for a in arrays:
+                a.setflags(write=False)
+            self._line_arrays[n_lines] = arrays
+        return arrays
 
     def contact_points(self, pinion_angle: float) -> ContactPoints:
         """All potential contact points for the rigid-body pinion angle (rad).
@@ -718,7 +779,7 @@ class MeshModel:
         n_lines = s_line.size
         ns = self.slices
         dev = self.deviations
-        e_line = dev.profile(self.pair, s_line)
+        e_line = dev.profile(self.pair, s_line) if self._has_profile else np.zeros(n_lines)
         ptooth = np.mod(ids, self.pair.teeth_pinion)
         gtooth = np.mod(ids, self.pair.teeth_gear)
         if dev.pitch_errors_pinion is not None:
@@ -726,16 +787,13 @@ class MeshModel:
         if dev.pitch_errors_gear is not None:
             e_line = e_line + dev.pitch_errors_gear[gtooth]
         e = (e_line[:, None] + self._e_lead[None, :]).ravel()
-        z = np.tile(self.z_slices, n_lines)
-        s = np.repeat(s_line, ns)
-        w = np.full(z.shape, self.slice_stiffness)
-        wz = np.stack((w, w * z, w * z * z))
+        z, w, wz, line = self._point_arrays(n_lines)
         return ContactPoints(
             z=z,
-            s=s,
+            s=np.repeat(s_line, ns),
             e=e,
             w=w,
-            line=np.repeat(np.arange(n_lines), ns),
+            line=line,
             line_s=s_line,
             pinion_tooth=ptooth,
             gear_tooth=gtooth,
@@ -757,26 +815,14 @@ class MeshModel:
         q1 : float
             V1·X, mesh approach slope along z (rad, m/m).
         """
-        delta = q0 + q1 * points.z - points.e
-        active = delta > 0.0
-        act = active.astype(float)
-        wz = points._wz
-        sums = wz @ act  # Σw, Σwz, Σwz² over active slices
-        dplus = delta * act
-        f0, f1 = wz[:2] @ dplus
-        n_active = int(np.count_nonzero(active))
-        if n_active == 0:
-            lines = 0
-        elif n_active == active.size:
-            lines = points.n_lines
-        else:
-            lines = int(np.count_nonzero(active.reshape(points.n_lines, points.slices).any(1)))
-        tangent = np.array([[sums[0], sums[1]], [sums[1], sums[2]]])
+        f0, f1, s0, s1, s2, n_active, lines = _slice_forces(
+            points.z, points.e, points._wz, points.slices, float(q0), float(q1)
+        )
         return MeshForces(
-            q0_force=-float(f0),
-            q1_force=-float(f1),
-            tangent=tangent,
-            normal_force=float(f0),
+            q0_force=-f0,
+            q1_force=-f1,
+            tangent=np.array([[s0, s1], [s1, s2]]),
+            normal_force=f0,
             lines_in_contact=lines,
             active_slices=n_active,
         )
