@@ -5,6 +5,14 @@ the short-bearing film force) and the structure FMU (bearing model = the
 forces and tangents it receives as inputs, :class:`BearingLinearisation`).
 Its state — modal displacement, velocity, acceleration and time — can be
 saved and restored exactly, which the co-simulation master relies on.
+
+When the bearing model is one of the known kinds (film force or affine, see
+:meth:`~cosim.physics.structure.BearingModel`'s ``kernel_form``), a step runs
+as one compiled kernel, :func:`_structure_step`: the same predictor, Newton
+correction, convergence test and update kernels as
+:meth:`CondensedNewmark.step <cosim.physics.newmark.CondensedNewmark.step>`,
+around the same interface-force kernels as the force callback, so both give
+the same numbers. Any other bearing model goes through the callback.
 """
 
 from __future__ import annotations
@@ -13,14 +21,37 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cosim.physics.newmark import CondensedNewmark, NewmarkState
+from cosim.physics._jit import njit
+from cosim.physics.bearing import _FILM_OK
+from cosim.physics.newmark import (
+    CondensedNewmark,
+    NewmarkState,
+    StepReport,
+    _diagonal_free_response,
+    _diagonal_update,
+    _newton_iteration,
+    _predict,
+    _rate,
+    _vector,
+)
 from cosim.physics.structure import (
+    BEARINGS_AFFINE,
+    BEARINGS_FILM,
     N_BEARINGS,
     BearingModel,
     GearShaftModel,
     ModalForm,
+    _structure_force,
+    affine_arrays,
+    evaluate_affine,
     interface_tolerance,
 )
+
+# status of _structure_step
+_STEP_OK = 0
+_STEP_BEARING = 1  # a bearing's film force failed (contact, non-finite)
+_STEP_SINGULAR = 2  # singular Newton matrix
+_STEP_NOT_CONVERGED = 3
 
 
 @dataclass
@@ -41,10 +72,15 @@ class BearingLinearisation:
     position: np.ndarray = field(default_factory=lambda: np.zeros((N_BEARINGS, 2)))
     velocity: np.ndarray = field(default_factory=lambda: np.zeros((N_BEARINGS, 2)))
 
+    def kernel_form(self):
+        """(BEARINGS_AFFINE, affine arrays) for a compiled step."""
+        return BEARINGS_AFFINE, affine_arrays(
+            self.force, self.stiffness, self.damping, self.position, self.velocity
+        )
+
     def evaluate(self, q: np.ndarray, qdot: np.ndarray, t: float):
-        """Bearing model interface: forces (4, 2) and tangents at q, q̇ (4, 2)."""
-        f = self.force - np.einsum("bij,bj->bi", self.stiffness, q - self.position)
-        f -= np.einsum("bij,bj->bi", self.damping, qdot - self.velocity)
+        """Bearing model interface: forces (nb, 2) and tangents at q, q̇ (nb, 2)."""
+        f, _, _ = evaluate_affine(self.kernel_form()[1], q, qdot)
         return f, self.stiffness, self.damping
 
 
@@ -98,6 +134,57 @@ def build_integrator(
     return integrator, modal
 
 
+@njit
+def _structure_step(
+    x, v, a, t, coef, solve_mass, solve_damping, forcing, weights, u, gain, flex, tolerance,
+    max_iterations, z, e, wz, slices, mesh_offset, shift, has_shift, kind, film, f0, k, c, q0, v0,
+):  # fmt: skip
+    """One condensed Newmark step of the structure with a known bearing kind (compiled).
+
+    The loop of :meth:`CondensedNewmark.step` (constant-acceleration
+    predictor, Newton with its convergence test and first-order force update)
+    around :func:`cosim.physics.structure._structure_force`.
+
+    Returns (status, failing bearing, iterations, last correction in
+    tolerances, mesh force N, y, ẏ, f, x_new, v_new, a_new, Uᵀx_new); on a
+    failure (status ≠ _STEP_OK) y and ẏ are the failing iterate and the state
+    arrays are the old ones.
+    """
+    x_free, p = _diagonal_free_response(
+        x, v, a, coef, solve_mass, solve_damping, forcing, weights, u
+    )
+    y_free = p[0].copy()
+    y_n = p[1].copy()
+    yd_n = p[2].copy()
+    ya_n = p[3].copy()
+    a1, a4, a5 = coef[2], coef[5], coef[6]
+    y = _predict(y_n, yd_n, ya_n, coef[0])
+    iteration = 0
+    previous = np.inf
+    while True:
+        iteration += 1
+        ydot = _rate(y, y_n, yd_n, ya_n, a1, a4, a5)
+        f, dfdy, dfdv, mesh_force, status, b = _structure_force(
+            y, ydot, z, e, wz, slices, mesh_offset, shift, has_shift, kind, film, f0, k, c, q0, v0
+        )
+        if status != _FILM_OK:
+            return _STEP_BEARING, b, iteration, np.nan, mesh_force, y, ydot, f, x, v, a, y
+        y_next, f, size, done, ok = _newton_iteration(
+            y, f, dfdy, dfdv, y_free, flex, a1, tolerance, previous
+        )
+        if not ok:
+            return _STEP_SINGULAR, -1, iteration, np.nan, mesh_force, y, ydot, f, x, v, a, y
+        y = y_next
+        previous = size
+        if done:
+            break
+        if iteration >= max_iterations:
+            return _STEP_NOT_CONVERGED, -1, iteration, size, mesh_force, y, ydot, f, x, v, a, y
+    ydot = _rate(y, y_n, yd_n, ya_n, a1, a4, a5)
+    x_new, v_new, a_new, y_new = _diagonal_update(x_free, gain, f, x, v, a, coef, u)
+    return _STEP_OK, -1, iteration, size, mesh_force, y, ydot, f, x_new, v_new, a_new, y_new
+
+
 class StructureStepper:
     """Newmark–Newton stepping of the structure (paper Table 1) from its static state.
 
@@ -122,6 +209,14 @@ class StructureStepper:
             m.mesh, m.static.mesh_offset, self, self.modal.interface_stiffness
         )
         self._plain_force = m.interface_forces(m.mesh, m.static.mesh_offset, self)
+        #: run steps with a known bearing kind as one compiled kernel (else
+        #: through the force callback: the same numbers, slower)
+        self.use_kernel = True
+        self._no_film = np.zeros((N_BEARINGS, 5))
+        self._no_affine = affine_arrays(
+            np.zeros((N_BEARINGS, 2)), np.zeros((N_BEARINGS, 2, 2)), np.zeros((N_BEARINGS, 2, 2)),
+            np.zeros((N_BEARINGS, 2)), np.zeros((N_BEARINGS, 2)),
+        )  # fmt: skip
 
     def evaluate(self, q, qdot, t):
         """Bearing model indirection: the model given to the current call."""
@@ -156,12 +251,50 @@ class StructureStepper:
         if dt not in self._integrators:
             self._integrators[dt] = build_integrator(self.model, dt)[0]
         self._bearings = bearings
-        self.state, rep = self._integrators[dt].step(self.state, self._force)
+        integrator = self._integrators[dt]
+        form = getattr(bearings, "kernel_form", None) if self.use_kernel else None
+        if form is not None and integrator.diagonal:
+            self.state, rep = self._kernel_step(integrator, bearings, *form())
+        else:
+            self.state, rep = integrator.step(self.state, self._force)
         f = rep.f - self.modal.interface_stiffness @ rep.y
         self.outputs = self._outputs(
             rep.y, rep.ydot, f, self._force.last["mesh_force"], rep.iterations
         )
         return self.outputs
+
+    def _kernel_step(
+        self, integrator: CondensedNewmark, bearings: BearingModel, kind: int, data
+    ) -> tuple[NewmarkState, StepReport]:
+        """integrator.step(state, self._force) as one compiled kernel (same numbers)."""
+        if kind == BEARINGS_FILM:
+            film, affine = data, self._no_affine
+        elif kind == BEARINGS_AFFINE:
+            film, affine = self._no_film, data
+        else:
+            raise ValueError(f"unknown bearing kernel kind {kind!r}")
+        state = self.state
+        coef, s_mass, s_damp, forcing, u, gain, flex, tol, max_it = integrator.diagonal_operands()
+        t = state.time + integrator.coef.dt
+        pts = self._force.points_at(t)
+        force = self._force
+        r = _structure_step(
+            _vector(state.x), _vector(state.v), _vector(state.a), t, coef, s_mass, s_damp,
+            forcing, integrator.forcing_weights(t), u, gain, flex, tol, max_it,
+            pts.z, pts.e, pts._wz, pts.slices, force.mesh_offset, force.shift, force.has_shift,
+            kind, film, *affine,
+        )  # fmt: skip
+        status, b, iterations, size, mesh_force, y, ydot, f, x_new, v_new, a_new, y_new = r
+        force.last["mesh_force"] = mesh_force
+        if status == _STEP_BEARING:
+            # the callback path raises the bearing model's own error there
+            bearings.evaluate(y[2:].reshape(N_BEARINGS, 2), ydot[2:].reshape(N_BEARINGS, 2), t)
+            raise AssertionError(f"bearing {b}: the compiled step failed, evaluate did not")
+        if status == _STEP_SINGULAR:
+            raise np.linalg.LinAlgError("Singular matrix")
+        if status == _STEP_NOT_CONVERGED:
+            raise integrator.convergence_error(t, size)
+        return NewmarkState(t, x_new, v_new, a_new), StepReport(iterations, y_new, ydot, f)
 
     def _outputs(self, y, ydot, f, mesh_force, iterations) -> StepOutputs:
         wheel = (self._wheel @ self.state.x).reshape(2, 2)

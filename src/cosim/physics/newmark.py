@@ -14,6 +14,14 @@ Each step is condensed onto the interface: with A = K + a0 M + a1 C factored
 once, x_{n+1} = x_free + G f where G = A⁻¹U, and Newton–Raphson solves the
 m-dimensional problem  y = y_free + H f(y),  H = Uᵀ A⁻¹ U.  A step therefore
 costs two n × n products plus a few m × m solves, whatever the non-linearity.
+
+The numerics of a step — free response and interface projections of a
+diagonal (modal) system, the predictor, one Newton correction with its
+convergence test and the final update — are small compiled kernels
+(:mod:`cosim.physics._jit`). :meth:`CondensedNewmark.step` drives them from
+Python around an arbitrary force callback; a caller whose interface force is
+itself a compiled kernel (the gear–shaft structure,
+:mod:`cosim.physics.dynamics`) runs the same kernels in one compiled loop.
 """
 
 from __future__ import annotations
@@ -25,11 +33,186 @@ import numpy as np
 import scipy.linalg
 
 from cosim.errors import ConvergenceError, CosimError
+from cosim.physics._jit import njit
 
 # f(y, ẏ, t) -> (f, df/dy, df/dẏ); shapes (m,), (m, m), (m, m).
 InterfaceForce = Callable[
     [np.ndarray, np.ndarray, float], tuple[np.ndarray, np.ndarray, np.ndarray]
 ]
+
+
+# --------------------------------------------------------------------------
+# compiled kernels (one implementation, shared by every caller)
+# --------------------------------------------------------------------------
+
+
+@njit
+def _solve_dense(a, b):
+    """x = a⁻¹ b by Gaussian elimination with partial pivoting (small m × m).
+
+    Returns (x, ok); ok is False when a pivot column is exactly zero (a
+    singular matrix, as LAPACK's getrf reports it).
+    """
+    m = b.shape[0]
+    lu = a.copy()
+    x = b.copy()
+    for k in range(m):
+        p = k
+        big = abs(lu[k, k])
+        for i in range(k + 1, m):
+            v = abs(lu[i, k])
+            if v > big:
+                big = v
+                p = i
+        if big == 0.0:
+            return x, False
+        if p != k:
+            for j in range(m):
+                tmp = lu[k, j]
+                lu[k, j] = lu[p, j]
+                lu[p, j] = tmp
+            tmp = x[k]
+            x[k] = x[p]
+            x[p] = tmp
+        pivot = lu[k, k]
+        for i in range(k + 1, m):
+            factor = lu[i, k] / pivot
+            for j in range(k + 1, m):
+                lu[i, j] -= factor * lu[k, j]
+            x[i] -= factor * x[k]
+    for i in range(m - 1, -1, -1):
+        acc = x[i]
+        for j in range(i + 1, m):
+            acc -= lu[i, j] * x[j]
+        x[i] = acc / lu[i, i]
+    return x, True
+
+
+@njit
+def _predict(y_n, yd_n, ya_n, dt):
+    """Constant-acceleration predictor y_n + dt ẏ_n + dt²/2 ÿ_n."""
+    return y_n + dt * yd_n + 0.5 * dt**2 * ya_n
+
+
+@njit
+def _rate(y, y_n, yd_n, ya_n, a1, a4, a5):
+    """Newmark velocity at the end of the step: a1 (y − y_n) − a4 ẏ_n − a5 ÿ_n."""
+    return a1 * (y - y_n) - a4 * yd_n - a5 * ya_n
+
+
+@njit
+def _newton_iteration(y, f, dfdy, dfdv, y_free, flex, a1, tolerance, previous):
+    """One Newton correction of y = y_free + H f(y) and its convergence test.
+
+    Args:
+        y: iterate; f, dfdy, dfdv: interface force and tangents there;
+        y_free: free response; flex: H; a1: Newmark a1 (ẏ = a1 y + …);
+        tolerance: per-coordinate tolerances; previous: the last correction
+            in tolerance units (inf at the first iteration).
+
+    Returns:
+        (y + Δy, force, size, done, ok): ``size`` = max |Δy|/tolerance;
+        ``done``: the correction is below tolerance, or it is small (≤ 100
+        tolerances, so the first-order force update stays exact to ~1e-9)
+        and Newton, in its quadratic regime (e_k+1 ≈ e_k³/e_k-1²), predicts
+        the next one below a tenth of the tolerance — which saves the
+        confirming iteration. When done, ``force`` is the force at the
+        corrected point to first order, f + (dfdy + a1 dfdv) Δy (the error is
+        O(tolerance²); it makes y = Uᵀx_new hold exactly and saves an
+        evaluation of the interface force); otherwise it is f. ``ok`` is
+        False if the Newton matrix is singular.
+    """
+    m = y.shape[0]
+    tangent = dfdy + a1 * dfdv
+    residual = np.empty(m)
+    newton = np.empty((m, m))
+    for i in range(m):
+        acc = 0.0
+        for j in range(m):
+            acc += flex[i, j] * f[j]
+        residual[i] = -(y[i] - y_free[i] - acc)
+        for k in range(m):
+            acc = 0.0
+            for j in range(m):
+                acc += flex[i, j] * tangent[j, k]
+            newton[i, k] = (1.0 if i == k else 0.0) - acc
+    dy, ok = _solve_dense(newton, residual)
+    y_new = y + dy
+    size = 0.0
+    for i in range(m):
+        v = abs(dy[i]) / tolerance[i]
+        if v > size or v != v:  # NaN propagates, as np.max does
+            size = v
+        if size != size:
+            break
+    quadratic = size <= 100.0 and size < previous and size**3 <= 0.1 * previous**2
+    done = size <= 1.0 or quadratic
+    if done:
+        f_new = f.copy()
+        for i in range(m):
+            acc = 0.0
+            for j in range(m):
+                acc += tangent[i, j] * dy[j]
+            f_new[i] += acc
+        return y_new, f_new, size, done, ok
+    return y_new, f, size, done, ok
+
+
+@njit
+def _diagonal_free_response(x, v, a, coef, solve_mass, solve_damping, forcing, weights, u):
+    """Free response of a diagonal system and the interface projections.
+
+    x_free = A⁻¹(M(a0 x + a2 v + a3 a) + C(a1 x + a4 v + a5 a)) + Σ_k A⁻¹F_k w_k.
+
+    Args:
+        x, v, a: state (n,); coef: (dt, a0, a1, a2, a3, a4, a5);
+        solve_mass, solve_damping: A⁻¹M, A⁻¹C diagonals (n,); forcing:
+        A⁻¹F_k (n, k); weights: (k,); u: U (n, m).
+
+    Returns:
+        (x_free (n,), p (4, m)) with p = Uᵀ[x_free, x, v, a].
+    """
+    a0, a1, a2, a3, a4, a5 = coef[1], coef[2], coef[3], coef[4], coef[5], coef[6]
+    n, m = u.shape
+    nk = weights.shape[0]
+    x_free = np.empty(n)
+    p = np.zeros((4, m))
+    for i in range(n):
+        hist_m = a0 * x[i] + a2 * v[i] + a3 * a[i]
+        hist_c = a1 * x[i] + a4 * v[i] + a5 * a[i]
+        xf = solve_mass[i] * hist_m + solve_damping[i] * hist_c
+        for k in range(nk):
+            xf += forcing[i, k] * weights[k]
+        x_free[i] = xf
+        for j in range(m):
+            uij = u[i, j]
+            p[0, j] += uij * xf
+            p[1, j] += uij * x[i]
+            p[2, j] += uij * v[i]
+            p[3, j] += uij * a[i]
+    return x_free, p
+
+
+@njit
+def _diagonal_update(x_free, gain, f, x, v, a, coef, u):
+    """End of a step: x_new = x_free + G f, its velocity, acceleration and Uᵀx_new."""
+    a0, a1, a2, a3, a4, a5 = coef[1], coef[2], coef[3], coef[4], coef[5], coef[6]
+    n, m = u.shape
+    x_new = np.empty(n)
+    v_new = np.empty(n)
+    a_new = np.empty(n)
+    y_new = np.zeros(m)
+    for i in range(n):
+        xi = x_free[i]
+        for j in range(m):
+            xi += gain[i, j] * f[j]
+        x_new[i] = xi
+        dx = xi - x[i]
+        v_new[i] = a1 * dx - a4 * v[i] - a5 * a[i]
+        a_new[i] = a0 * dx - a2 * v[i] - a3 * a[i]
+        for j in range(m):
+            y_new[j] += u[i, j] * xi
+    return x_new, v_new, a_new, y_new
 
 
 @dataclass(frozen=True)
@@ -152,12 +335,19 @@ class CondensedNewmark:
             self._solve_damping = scipy.linalg.lu_solve(lu, damping)
             self._gain = scipy.linalg.lu_solve(lu, interface)  # G = A⁻¹U
             self._forcing_vectors = scipy.linalg.lu_solve(lu, forcing_matrix)
-        self._flex = interface.T @ self._gain  # H = UᵀA⁻¹U
+        self._flex = np.ascontiguousarray(interface.T @ self._gain)  # H = UᵀA⁻¹U
         self._forcing_raw = [np.asarray(v, float) for v, _ in forcing]
         self._forcing_functions = [fn for _, fn in forcing]
-        self.tolerance = np.asarray(tolerance, dtype=float)
+        self.tolerance = np.ascontiguousarray(tolerance, dtype=float)
         self.max_iterations = max_iterations
-        self._identity = np.eye(interface.shape[1])
+        # C-contiguous float copies for the compiled kernels
+        self._u = np.ascontiguousarray(interface, dtype=float)
+        self._gain = np.ascontiguousarray(self._gain, dtype=float)
+        self._forcing_vectors = np.ascontiguousarray(self._forcing_vectors, dtype=float)
+        if self.diagonal:
+            self._solve_mass = np.ascontiguousarray(self._solve_mass, dtype=float)
+            self._solve_damping = np.ascontiguousarray(self._solve_damping, dtype=float)
+        self._coef = np.array([c.dt, c.a0, c.a1, c.a2, c.a3, c.a4, c.a5])
 
     def external_force(self, t: float) -> np.ndarray:
         """F(t) (N, N·m) assembled from the forcing terms."""
@@ -185,19 +375,40 @@ class CondensedNewmark:
             a = np.linalg.solve(self.mass, rhs)
         return NewmarkState(t, x.copy(), v.copy(), a)
 
+    def diagonal_operands(self) -> tuple:
+        """The constant operands of a diagonal step, in the order the compiled
+        step kernels take them: (coef (dt, a0…a5), A⁻¹M, A⁻¹C, A⁻¹F (n, k),
+        U, G, H, tolerance, max_iterations)."""
+        if not self.diagonal:
+            raise CosimError("diagonal_operands: the system is not diagonal")
+        return (
+            self._coef, self._solve_mass, self._solve_damping, self._forcing_vectors,
+            self._u, self._gain, self._flex, self.tolerance, self.max_iterations,
+        )  # fmt: skip
+
+    def forcing_weights(self, t: float) -> np.ndarray:
+        """The forcing functions' values at t, (k,)."""
+        return np.array([fn(t) for fn in self._forcing_functions], dtype=float)
+
+    def _diagonal_free(self, state: NewmarkState) -> tuple[np.ndarray, np.ndarray]:
+        """(x_free, Uᵀ[x_free, x, v, a]) of a diagonal system (compiled kernel)."""
+        return _diagonal_free_response(
+            _vector(state.x), _vector(state.v), _vector(state.a), self._coef,
+            self._solve_mass, self._solve_damping, self._forcing_vectors,
+            self.forcing_weights(state.time + self.coef.dt), self._u,
+        )  # fmt: skip
+
     def free_response(self, state: NewmarkState) -> np.ndarray:
         """x_{n+1} with zero interface force: A⁻¹ (F(t+dt) + M(...) + C(...))."""
+        if self.diagonal:
+            return self._diagonal_free(state)[0]
         c = self.coef
         t = state.time + c.dt
         hist_m = c.a0 * state.x + c.a2 * state.v + c.a3 * state.a
         hist_c = c.a1 * state.x + c.a4 * state.v + c.a5 * state.a
-        if self.diagonal:
-            x_free = self._solve_mass * hist_m + self._solve_damping * hist_c
-        else:
-            x_free = self._solve_mass @ hist_m + self._solve_damping @ hist_c
+        x_free = self._solve_mass @ hist_m + self._solve_damping @ hist_c
         if self._forcing_functions:
-            weights = np.array([fn(t) for fn in self._forcing_functions])
-            x_free += self._forcing_vectors @ weights
+            x_free += self._forcing_vectors @ self.forcing_weights(t)
         return x_free
 
     def step(
@@ -214,55 +425,65 @@ class CondensedNewmark:
         """
         c = self.coef
         t = state.time + c.dt
-        x_free = self.free_response(state)
-        y_free = self.interface.T @ x_free
-        y_n = self.interface.T @ state.x
-        yd_n = self.interface.T @ state.v
-        ya_n = self.interface.T @ state.a
-        if y_guess is None:  # constant-acceleration predictor
-            y = y_n + c.dt * yd_n + 0.5 * c.dt**2 * ya_n
+        if self.diagonal:
+            x_free, proj = self._diagonal_free(state)
+            y_free, y_n, yd_n, ya_n = proj
         else:
-            y = y_guess.copy()
-        H = self._flex
+            x_free = self.free_response(state)
+            u = self._u
+            y_free, y_n, yd_n, ya_n = (
+                _vector(u.T @ w) for w in (x_free, state.x, state.v, state.a)
+            )
+        if y_guess is None:  # constant-acceleration predictor
+            y = _predict(y_n, yd_n, ya_n, c.dt)
+        else:
+            y = _vector(y_guess).copy()
         iteration = 0
         previous = np.inf  # last correction, in tolerance units
         while True:
             iteration += 1
-            ydot = c.velocity(y, y_n, yd_n, ya_n)
+            ydot = _rate(y, y_n, yd_n, ya_n, c.a1, c.a4, c.a5)
             f, dfdy, dfdv = force(y, ydot, t)
-            residual = y - y_free - H @ f
-            tangent = dfdy + c.a1 * dfdv
-            dy = np.linalg.solve(self._identity - H @ tangent, -residual)
-            y = y + dy
-            size = float(np.max(np.abs(dy) / self.tolerance))
-            # Converged: this correction is below tolerance, or it is small
-            # (≤ 100 tolerances, so the first-order force update below stays
-            # exact to ~1e-9) and Newton, in its quadratic regime
-            # (e_k+1 ≈ e_k³/e_k-1²), predicts the next one below a tenth of the
-            # tolerance — which saves the confirming iteration.
-            quadratic = size <= 100.0 and size < previous and size**3 <= 0.1 * previous**2
+            y, f, size, done, ok = _newton_iteration(
+                y, _vector(f), _matrix(dfdy), _matrix(dfdv), y_free, self._flex, c.a1,
+                self.tolerance, previous,
+            )  # fmt: skip
+            if not ok:
+                raise np.linalg.LinAlgError("Singular matrix")
             previous = size
-            if size <= 1.0 or quadratic:
-                # The force at the corrected point, to first order (the error is
-                # O(tolerance²)); it makes y = Uᵀx_new hold exactly and saves an
-                # evaluation of the interface force.
-                f = f + tangent @ dy
+            if done:
                 break
             if iteration >= self.max_iterations:
-                worst = np.max(np.abs(dy) / self.tolerance)
-                raise ConvergenceError(
-                    f"Newton did not converge at t = {t:.6g} s after {self.max_iterations} "
-                    f"iterations (last correction {worst:.3g} x tolerance)"
-                )
-        ydot = c.velocity(y, y_n, yd_n, ya_n)
-        x_new = x_free + self._gain @ f
-        new = NewmarkState(
-            t,
-            x_new,
-            c.velocity(x_new, state.x, state.v, state.a),
-            c.acceleration(x_new, state.x, state.v, state.a),
+                raise self.convergence_error(t, size)
+        ydot = _rate(y, y_n, yd_n, ya_n, c.a1, c.a4, c.a5)
+        if self.diagonal:
+            x_new, v_new, a_new, y_new = _diagonal_update(
+                x_free, self._gain, f, _vector(state.x), _vector(state.v), _vector(state.a),
+                self._coef, self._u,
+            )  # fmt: skip
+        else:
+            x_new = x_free + self._gain @ f
+            v_new = c.velocity(x_new, state.x, state.v, state.a)
+            a_new = c.acceleration(x_new, state.x, state.v, state.a)
+            y_new = self.interface.T @ x_new
+        return NewmarkState(t, x_new, v_new, a_new), StepReport(iteration, y_new, ydot, f)
+
+    def convergence_error(self, t: float, size: float) -> ConvergenceError:
+        """The error for a step that did not converge (last correction ``size`` tolerances)."""
+        return ConvergenceError(
+            f"Newton did not converge at t = {t:.6g} s after {self.max_iterations} "
+            f"iterations (last correction {size:.3g} x tolerance)"
         )
-        return new, StepReport(iteration, self.interface.T @ x_new, ydot, f)
+
+
+def _vector(a) -> np.ndarray:
+    """A C-contiguous float vector (no copy when it already is one)."""
+    return np.ascontiguousarray(a, dtype=float).reshape(-1)
+
+
+def _matrix(a) -> np.ndarray:
+    """A C-contiguous float matrix (no copy when it already is one)."""
+    return np.ascontiguousarray(a, dtype=float)
 
 
 def integrate_linear(

@@ -34,8 +34,15 @@ import numpy as np
 import scipy.linalg
 
 from cosim.errors import ConvergenceError, InputError
-from cosim.physics.bearing import JournalBearing, film_force, static_equilibrium
-from cosim.physics.gear import MeshModel, SpurGearPair, ToothDeviations, mesh_vectors
+from cosim.physics._jit import njit
+from cosim.physics.bearing import (
+    _FILM_OK,
+    JournalBearing,
+    _film_bearings,
+    film_force,
+    static_equilibrium,
+)
+from cosim.physics.gear import MeshModel, SpurGearPair, ToothDeviations, _slice_forces, mesh_vectors
 from cosim.physics.shaft import (
     DEFAULT_ELEMENTS,
     HollowSection,
@@ -51,14 +58,88 @@ N_INTERFACE = 2 + 2 * N_BEARINGS
 GRAVITY = 9.81  # m/s²
 
 
+#: kinds of :meth:`kernel_form` a compiled step knows
+BEARINGS_FILM = 0
+BEARINGS_AFFINE = 1
+
+
 class BearingModel(Protocol):
     """Forces of the four bearings on their journals.
 
     ``evaluate(q (4, 2) m, qdot (4, 2) m/s, t s) -> (F (4, 2) N, K (4, 2, 2)
     N/m, C (4, 2, 2) N·s/m)`` with K = −∂F/∂q, C = −∂F/∂q̇.
+
+    A model may also have ``kernel_form() -> (kind, arrays)`` describing
+    *exactly* what ``evaluate`` computes as data for a compiled step: kind
+    :data:`BEARINGS_FILM` with the (4, 5) film parameters of
+    :func:`film_arrays`, or :data:`BEARINGS_AFFINE` with the arrays of
+    :func:`affine_arrays`. Without it the step calls ``evaluate``.
     """
 
     def evaluate(self, q: np.ndarray, qdot: np.ndarray, t: float) -> tuple: ...
+
+
+def _floats(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=float)
+
+
+@njit
+def _affine_bearings(f0, k, c, q0, v0, q, qdot):
+    """F = F0 − K (q − q0) − C (q̇ − v0) per bearing (compiled); returns (F, K, C).
+
+    Shapes: f0, q0, v0, q, qdot (nb, 2); k, c (nb, 2, 2). K and C are
+    returned as given (constant tangents).
+    """
+    f = np.empty(f0.shape)
+    for b in range(f0.shape[0]):
+        dx = q[b, 0] - q0[b, 0]
+        dy = q[b, 1] - q0[b, 1]
+        dvx = qdot[b, 0] - v0[b, 0]
+        dvy = qdot[b, 1] - v0[b, 1]
+        for i in range(2):
+            f[b, i] = (
+                f0[b, i]
+                - (k[b, i, 0] * dx + k[b, i, 1] * dy)
+                - (c[b, i, 0] * dvx + c[b, i, 1] * dvy)
+            )
+    return f, k, c
+
+
+def affine_arrays(force, stiffness, damping, position, velocity) -> tuple[np.ndarray, ...]:
+    """The data of an affine bearing model F = F0 − K (q − q0) − C (q̇ − v0).
+
+    Args: F0 (nb, 2) N, K (nb, 2, 2) N/m, C (nb, 2, 2) N·s/m, q0 (nb, 2) m,
+    v0 (nb, 2) m/s. Returns C-contiguous float arrays in that order.
+    """
+    return tuple(_floats(a) for a in (force, stiffness, damping, position, velocity))
+
+
+def evaluate_affine(arrays, q, qdot):
+    """(F, K, C) of an affine bearing model (see :func:`affine_arrays`) at q, q̇ (nb, 2)."""
+    return _affine_bearings(*arrays, _floats(q), _floats(qdot))
+
+
+def film_arrays(bearings, speeds) -> np.ndarray:
+    """(nb, 5) rows (radius m, length m, clearance m, viscosity Pa·s, speed rad/s)."""
+    return np.array(
+        [
+            [b.diameter * 0.5, b.length, b.clearance, b.viscosity, float(w)]
+            for b, w in zip(bearings, speeds, strict=True)
+        ],
+        dtype=float,
+    )
+
+
+@njit
+def _film_force_arrays(params, q, qdot):
+    """(F (nb, 2), K (nb, 2, 2), C (nb, 2, 2), status, failing bearing) of the film model."""
+    nb = params.shape[0]
+    out = np.empty((nb, 10))
+    status, b = _film_bearings(params, q, qdot, out)
+    f = out[:, :2].copy()
+    k = out[:, 2:6].copy().reshape((nb, 2, 2))
+    c = out[:, 6:].copy().reshape((nb, 2, 2))
+    return f, k, c, status, b
 
 
 class FilmBearings:
@@ -70,21 +151,32 @@ class FilmBearings:
 
     def __init__(self, bearings, speeds) -> None:
         self.bearings, self.speeds = tuple(bearings), tuple(float(w) for w in speeds)
+        self._params = None
+        self._params_of = (None, None)
+
+    def film_parameters(self) -> np.ndarray:
+        """(nb, 5) float array: radius, length, clearance, viscosity, speed per bearing."""
+        if self._params_of[0] is not self.bearings or self._params_of[1] is not self.speeds:
+            self._params = film_arrays(self.bearings, self.speeds)
+            self._params_of = (self.bearings, self.speeds)
+        return self._params
+
+    def kernel_form(self):
+        """(BEARINGS_FILM, film parameters) for a compiled step."""
+        return BEARINGS_FILM, self.film_parameters()
 
     def evaluate(self, q, qdot, t):
-        # Python floats in, one array out: numpy scalar access would cost more
-        # than the closed form itself.
-        values = []
-        for b, ((x, y), (vx, vy)) in enumerate(zip(q.tolist(), qdot.tolist(), strict=True)):
-            values.extend(
-                film_force(self.bearings[b], x, y, vx, vy, self.speeds[b], peak_pressure=False)[:10]
-            )
-        out = np.array(values).reshape(N_BEARINGS, 10)
-        return (
-            out[:, :2],
-            out[:, 2:6].reshape(N_BEARINGS, 2, 2),
-            out[:, 6:].reshape(N_BEARINGS, 2, 2),
-        )
+        q, qdot = _floats(q), _floats(qdot)
+        f, k, c, status, b = _film_force_arrays(self.film_parameters(), q, qdot)
+        if status != _FILM_OK:
+            self.raise_failure(b, q, qdot)
+        return f, k, c
+
+    def raise_failure(self, b: int, q: np.ndarray, qdot: np.ndarray) -> None:
+        """Raise the error of :func:`film_force` for bearing b at its q, q̇ (4, 2)."""
+        (x, y), (vx, vy) = q[b].tolist(), qdot[b].tolist()
+        film_force(self.bearings[b], x, y, vx, vy, self.speeds[b], peak_pressure=False)
+        raise AssertionError(f"bearing {b}: the compiled film force failed, film_force did not")
 
 
 class LinearBearings:
@@ -101,10 +193,74 @@ class LinearBearings:
         self.k = np.array([np.asarray(s.K) for s in statics])
         self.c = np.array([np.asarray(s.C) for s in statics])
 
+    def kernel_form(self):
+        """(BEARINGS_AFFINE, affine arrays) for a compiled step (v0 = 0)."""
+        return BEARINGS_AFFINE, affine_arrays(
+            self.f0, self.k, self.c, self.q0, np.zeros_like(self.q0)
+        )
+
     def evaluate(self, q, qdot, t):
-        f = self.f0 - np.einsum("bij,bj->bi", self.k, q - self.q0)
-        f -= np.einsum("bij,bj->bi", self.c, qdot)
-        return f, self.k, self.c
+        return evaluate_affine(self.kernel_form()[1], q, qdot)
+
+
+@njit
+def _assemble_interface(y, mesh_terms, fb, kb, cb, shift, has_shift):
+    """Interface force f (10,) and tangents ∂f/∂y, ∂f/∂ẏ (10, 10) (compiled).
+
+    Args:
+        y: interface coordinates (10,); mesh_terms: the result of the slice
+            loop (:func:`cosim.physics.gear._slice_forces`): Σwδ⁺, Σwzδ⁺,
+            Σw, Σwz, Σwz²; fb, kb, cb: bearing forces (4, 2) and tangents
+            (4, 2, 2); shift: L (10, 10), added as L y to f and L to ∂f/∂y
+            when has_shift.
+    """
+    f0, f1, s0, s1, s2 = mesh_terms[0], mesh_terms[1], mesh_terms[2], mesh_terms[3], mesh_terms[4]
+    n = y.shape[0]
+    f = np.empty(n)
+    dfdy = shift.copy() if has_shift else np.zeros((n, n))
+    dfdv = np.zeros((n, n))
+    f[0] = -f0
+    f[1] = -f1
+    dfdy[0, 0] -= s0
+    dfdy[0, 1] -= s1
+    dfdy[1, 0] -= s1
+    dfdy[1, 1] -= s2
+    for b in range(fb.shape[0]):
+        r = 2 + 2 * b
+        for i in range(2):
+            f[r + i] = fb[b, i]
+            for j in range(2):
+                dfdy[r + i, r + j] -= kb[b, i, j]
+                dfdv[r + i, r + j] = -cb[b, i, j]
+    if has_shift:
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += shift[i, j] * y[j]
+            f[i] += acc
+    return f, dfdy, dfdv
+
+
+@njit
+def _structure_force(
+    y, ydot, z, e, wz, slices, mesh_offset, shift, has_shift, kind, film, f0, k, c, q0, v0
+):
+    """The interface force of :meth:`GearShaftModel.interface_forces` for a
+    known bearing kind, compiled: the same kernels the callback calls.
+
+    Returns (f, ∂f/∂y, ∂f/∂ẏ, mesh normal force N, film status, failing bearing).
+    """
+    mesh_terms = _slice_forces(z, e, wz, slices, y[0] - mesh_offset, y[1])
+    nb = (y.shape[0] - 2) // 2
+    q = y[2:].copy().reshape((nb, 2))
+    qdot = ydot[2:].copy().reshape((nb, 2))
+    if kind == BEARINGS_FILM:
+        fb, kb, cb, status, b = _film_force_arrays(film, q, qdot)
+    else:
+        fb, kb, cb = _affine_bearings(f0, k, c, q0, v0, q, qdot)
+        status, b = _FILM_OK, -1
+    f, dfdy, dfdv = _assemble_interface(y, mesh_terms, fb, kb, cb, shift, has_shift)
+    return f, dfdy, dfdv, mesh_terms[0], status, b
 
 
 @dataclass(frozen=True)
@@ -560,36 +716,40 @@ class GearShaftModel:
         and calls. ``shift`` (10 × 10) adds L·y to the force and L to its
         tangent (the modal form's linearised interface stiffness). The
         returned callable records the last total mesh force (N) in its
-        ``last`` dict.
+        ``last`` dict; ``points_at(t)`` gives its (cached) contact points, and
+        ``shift``, ``has_shift``, ``mesh_offset`` what it was built with, for
+        a compiled step that evaluates the same force (:mod:`dynamics`).
         """
         speed = self.params.speed
         cache: dict = {"t": None, "points": None}
         last: dict = {}
-        rows = 2 + np.repeat(2 * np.arange(N_BEARINGS), 4) + np.tile([0, 0, 1, 1], N_BEARINGS)
-        cols = 2 + np.repeat(2 * np.arange(N_BEARINGS), 4) + np.tile([0, 1, 0, 1], N_BEARINGS)
-        base = np.zeros((N_INTERFACE, N_INTERFACE)) if shift is None else np.array(shift, float)
+        has_shift = shift is not None
+        shift = np.zeros((N_INTERFACE, N_INTERFACE)) if shift is None else _floats(shift)
 
-        def force(y: np.ndarray, ydot: np.ndarray, t: float):
+        def points_at(t: float):
+            """The mesh contact points at time t (s), cached per instant."""
             if cache["t"] != t:
                 cache["t"], cache["points"] = t, mesh.contact_points(speed * t)
-            m = mesh.forces(cache["points"], y[0] - mesh_offset, y[1])
+            return cache["points"]
+
+        def force(y: np.ndarray, ydot: np.ndarray, t: float):
+            y, ydot = _floats(y), _floats(ydot)
+            pts = points_at(t)
+            mesh_terms = _slice_forces(pts.z, pts.e, pts._wz, pts.slices, y[0] - mesh_offset, y[1])
             fb, kb, cb = bearings.evaluate(
                 y[2:].reshape(N_BEARINGS, 2), ydot[2:].reshape(N_BEARINGS, 2), t
             )
-            f = np.empty(N_INTERFACE)
-            f[0], f[1] = m.q0_force, m.q1_force
-            f[2:] = fb.ravel()
-            dfdy = base.copy()
-            dfdy[:2, :2] -= m.tangent
-            dfdy[rows, cols] -= kb.ravel()
-            dfdv = np.zeros((N_INTERFACE, N_INTERFACE))
-            dfdv[rows, cols] = -cb.ravel()
-            if shift is not None:
-                f += shift @ y
-            last["mesh_force"] = m.normal_force
+            f, dfdy, dfdv = _assemble_interface(
+                y, mesh_terms, _floats(fb), _floats(kb), _floats(cb), shift, has_shift
+            )
+            last["mesh_force"] = mesh_terms[0]
             return f, dfdy, dfdv
 
         force.last = last  # type: ignore[attr-defined]
+        force.points_at = points_at  # type: ignore[attr-defined]
+        force.shift = shift  # type: ignore[attr-defined]
+        force.has_shift = has_shift  # type: ignore[attr-defined]
+        force.mesh_offset = mesh_offset  # type: ignore[attr-defined]
         return force
 
     def _static_solver(self, u, mesh, statics, forcing) -> _CondensedStatics:
