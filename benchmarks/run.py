@@ -12,10 +12,13 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 from cosim.monolithic import simulate
 from cosim.physics.bearing import JournalBearing, film_force
+from cosim.physics.dynamics import BearingLinearisation, StructureStepper
 from cosim.physics.gear import MeshModel
-from cosim.physics.structure import SystemParameters
+from cosim.physics.structure import GearShaftModel, SystemParameters
 
 
 def per_call(fn, calls: int, repeats: int = 5) -> float:
@@ -46,6 +49,22 @@ def main() -> None:
     print(f"mesh contact points:                          {us:8.2f} µs/call")
 
     params = SystemParameters()
+    model = GearShaftModel(params)
+    lin = model.linear_bearings
+    inputs = BearingLinearisation(lin.f0.copy(), lin.k.copy(), lin.c.copy(), lin.q0.copy(),
+                                  np.zeros((4, 2)))  # fmt: skip
+    for name, bearings in (("film", model.nonlinear_bearings), ("linearised inputs", inputs)):
+        stepper = StructureStepper(model)
+        stepper.start(bearings)
+        saved = stepper.get_state()
+
+        def one_step(stepper=stepper, bearings=bearings, saved=saved):
+            stepper.set_state(saved)
+            stepper.step(bearings, dt=params.time_step)
+
+        us = per_call(one_step, 2000)
+        print(f"structure step, {name + ':':27s} {us:8.2f} µs/step")
+
     steps = args.periods * params.steps_per_mesh_period
     for bearing_model in ("nonlinear", "linear"):
         walls, iters = [], []
