@@ -37,7 +37,7 @@ fmus: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
-	$(BIN)/python benchmarks/cosim.py
+	$(BIN)/python benchmarks/cosim_runs.py
 
 clean:
 	rm -rf build out .pytest_cache .ruff_cache
