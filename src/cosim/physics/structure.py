@@ -32,6 +32,7 @@ from typing import Protocol
 
 import numpy as np
 import scipy.linalg
+from threadpoolctl import threadpool_limits
 
 from cosim.errors import ConvergenceError, InputError
 from cosim.physics._jit import njit
@@ -592,6 +593,13 @@ class GearShaftModel:
     """
 
     def __init__(self, params: SystemParameters) -> None:
+        # The matrices are a few hundred wide: BLAS threads only contend for
+        # the cores (measured 1.9 s vs 0.19 s for a build on a loaded 2-core
+        # machine), so the build runs single-threaded.
+        with threadpool_limits(limits=1, user_api="blas"):
+            self._build(params)
+
+    def _build(self, params: SystemParameters) -> None:
         self.params = params
         self.layout = build_layout(params)
         self.mass, self.stiffness = assemble_structure(params, self.layout)
