@@ -318,7 +318,7 @@ def plot_figures(out_dir: Path, rows: list[dict], plan: PaperPlan) -> dict[str, 
             out_dir, rows, out_dir / f"{fid}_orbits_u{u * 1e3:g}mm.png",
             f"{'Fig. 11' if fid == 'fig11' else 'Fig. 12'} — orbits of bearings 1 and 3, "
             f"{min(plan.orbit_speeds):g}–{max(plan.orbit_speeds):g} rad/s, m·e = {u * 1e3:g} mm, "
-            f"C = {t0:g} N·m (last revolution)",
+            f"C = {t0:g} N·m",
             speeds=plan.orbit_speeds, engine=e, torque=t0, unbalance=u,
         )  # fmt: skip
         if p:
@@ -670,7 +670,9 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
 
     add("### 6. Orbits from 100 to 1200 rad/s (Figs. 11, 12)\n")
     add(
-        "Last-revolution orbits of bearings 1 and 3, non-linear (left) and linear (right). "
+        "Orbits of bearing 1 over the last pinion revolution and of bearing 3 over the last "
+        "gear revolution (the gear shaft's unbalance cycle), non-linear (left) and linear "
+        "(right). "
         "Linear orbits that leave the clearance circle are clipped to the plot frame.\n"
     )
     add(_img(figs.get("fig11"), "Fig. 11 — orbits, m·e = 0.5 mm", out_dir))

@@ -249,7 +249,7 @@ def plot_sweep(out_dir: Path) -> list[Path]:
             for u in sorted({r["unbalance"] for r in select(er, torque=t)}):
                 paths.append(plot_orbits(
                     out_dir, er, out_dir / f"orbits_T{t:g}_u{u * 1e3:g}mm{tag}.png",
-                    f"last-revolution orbits, C = {t:g} N·m, m·e = {u * 1e3:g} mm ({engine})",
+                    f"orbits, C = {t:g} N·m, m·e = {u * 1e3:g} mm ({engine})",
                     torque=t, unbalance=u,
                 ))  # fmt: skip
     return [p for p in paths if p is not None]
