@@ -16,7 +16,8 @@ from pathlib import Path
 # Import the cosim copy bundled next to this script (resources/), and drop a
 # cosim that an FMU unloaded earlier in this process left behind.
 _HERE = str(Path(__file__).resolve().parent)
-if _HERE not in sys.path:
+_ADDED = _HERE not in sys.path
+if _ADDED:
     sys.path.insert(0, _HERE)
 for _pkg in ("cosim", "pythonfmu"):
     _mod = sys.modules.get(_pkg)
@@ -42,6 +43,9 @@ from cosim.fmi.ports import (  # noqa: E402
     state_to_bytes,
 )
 from cosim.physics.bearing import JournalBearing, film_force, static_equilibrium  # noqa: E402
+
+if _ADDED:  # imported: leave the host's sys.path as it was (child processes inherit it)
+    sys.path.remove(_HERE)
 
 
 class ShortJournalBearing(Fmi2Slave):

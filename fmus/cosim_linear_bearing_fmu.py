@@ -19,7 +19,8 @@ from pathlib import Path
 # Import the cosim copy bundled next to this script (resources/), and drop a
 # cosim that an FMU unloaded earlier in this process left behind.
 _HERE = str(Path(__file__).resolve().parent)
-if _HERE not in sys.path:
+_ADDED = _HERE not in sys.path
+if _ADDED:
     sys.path.insert(0, _HERE)
 for _pkg in ("cosim", "pythonfmu"):
     _mod = sys.modules.get(_pkg)
@@ -46,6 +47,9 @@ from cosim.fmi.ports import (  # noqa: E402
 )
 from cosim.physics.bearing import JournalBearing, static_equilibrium  # noqa: E402
 from cosim.physics.dynamics import BearingLinearisation  # noqa: E402
+
+if _ADDED:  # imported: leave the host's sys.path as it was (child processes inherit it)
+    sys.path.remove(_HERE)
 
 # step-mode dependencies of the outputs that are not echoes
 _DEPENDS = {

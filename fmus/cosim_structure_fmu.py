@@ -23,7 +23,8 @@ from pathlib import Path
 # Import the cosim copy bundled next to this script (resources/), and drop a
 # cosim that an FMU unloaded earlier in this process left behind.
 _HERE = str(Path(__file__).resolve().parent)
-if _HERE not in sys.path:
+_ADDED = _HERE not in sys.path
+if _ADDED:
     sys.path.insert(0, _HERE)
 for _pkg in ("cosim", "pythonfmu"):
     _mod = sys.modules.get(_pkg)
@@ -55,6 +56,9 @@ from cosim.fmi.system import (  # noqa: E402
 )
 from cosim.physics.dynamics import BearingLinearisation, StructureStepper  # noqa: E402
 from cosim.physics.structure import N_BEARINGS, SystemParameters  # noqa: E402
+
+if _ADDED:  # imported: leave the host's sys.path as it was (child processes inherit it)
+    sys.path.remove(_HERE)
 
 _PAPER = SystemParameters()
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -88,7 +89,15 @@ class FMUInstance:
             modelIdentifier=self.md.coSimulation.modelIdentifier,
             instanceName=name,
         )
-        self._call("instantiate")
+        known = set(sys.path)
+        try:
+            self._call("instantiate")
+        finally:
+            # pythonfmu's wrapper puts the FMU's resources folder on sys.path
+            # for good; child processes (Dask workers) would then import the
+            # FMU's bundled cosim instead of the host's. The slave has been
+            # imported by now, so the host's path is restored.
+            sys.path[:] = [p for p in sys.path if p in known]
         self.set_start_values(parameters or {})
         self._call("setupExperiment", startTime=start_time)
         self._call("enterInitializationMode")
