@@ -29,6 +29,7 @@ demo: $(STAMP)
 	$(BIN)/cosim run --engine cosim --bearing nonlinear --out $(OUT)/paper-nonlinear --plot
 	$(BIN)/cosim run --engine cosim --bearing linear --out $(OUT)/paper-linear --plot
 	$(BIN)/cosim run --engine monolithic --bearing nonlinear --out $(OUT)/paper-monolithic
+	$(BIN)/cosim paper --quick --out $(OUT)/paper
 	@echo "demo results and plots in $(OUT)/"
 
 fmus: $(STAMP)
