@@ -105,3 +105,11 @@ def test_unknown_bearing_model_is_rejected(tmp_path):
 
     with pytest.raises(InputError, match="bearing model"):
         simulate(SystemParameters(), tmp_path, bearing="magnetic", periods=1)
+
+
+def test_newton_iterates_beyond_the_bearing_wall_are_damped_so_the_run_goes_on(tmp_path):
+    """100 rad/s, 300 N·m: an undamped Newton iterate left the pinion film (eps >= 1)
+    at step 198 although the motion itself stays inside (eps_max ≈ 0.976)."""
+    s = simulate(SystemParameters(speed=100.0, torque=300.0), tmp_path, periods=8)
+    assert s["status"] == "ok"
+    assert 0.95 < max(s["eps_max"]) < 1.0

@@ -182,14 +182,21 @@ def test_each_bad_input_exits_2_with_a_clear_message_and_no_traceback(cases, cap
     assert not failures, "\n".join(failures)
 
 
-def test_run_forced_into_the_bearing_wall_stops_cleanly_and_keeps_its_steps(tmp_path, capsys):
+def test_run_forced_into_the_bearing_wall_stops_cleanly_and_keeps_its_steps(tmp_path):
+    """Half the clearance and a 0.2 m unbalance: more than the films can hold."""
+    from dataclasses import replace
+
+    from cosim.errors import CosimError
+    from cosim.monolithic import simulate
+    from cosim.physics.structure import SystemParameters
+
+    base = SystemParameters()
+    bearings = tuple(replace(b, clearance=0.5 * b.clearance) for b in base.bearings)
     out = tmp_path / "wall"
-    code = main(["run", "--engine", "monolithic", "--unbalance", "0.05", "--periods", "16",
-                 "--out", str(out)])  # fmt: skip
-    err = capsys.readouterr().err
-    assert code == 2 and "eps" in err and "t = " in err and "step" in err
+    with pytest.raises(CosimError, match=r"step \d+, t = .* s: .*eps = 0\.9\d+"):
+        simulate(base.with_(bearings=bearings, unbalance=0.2), out, periods=16)
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "failed" and "bearing wall" in summary["reason"]
+    assert summary["status"] == "failed" and "bearing" in summary["reason"]
     rows = (out / "results.csv").read_text().splitlines()
     assert len(rows) - 1 == summary["steps"] > 10  # every accepted step is on disk
 

@@ -143,8 +143,8 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path, monkeypatch, capsys):
 
 
 def test_failing_point_is_recorded_and_the_others_complete(tmp_path):
-    # 100 rad/s at 300 N·m drives the pinion journals into the wall (eps >= 1) at step ~198
-    bad = SweepPoint(100, 300, 0.5e-3, "nonlinear", "monolithic", 8)
+    # 20 kN·m at 100 rad/s drives the pinion journals into the wall (eps >= 1) at step 38
+    bad = SweepPoint(100, 20000, 0.5e-3, "nonlinear", "monolithic", 8)
     good = [SweepPoint(s, 200, 0.5e-3, "nonlinear", "monolithic", 8) for s in (600, 800)]
     outcome = run_sweep([bad, *good], tmp_path, workers=2, progress=False)
     assert (outcome.ran, outcome.failed) == (3, 1)

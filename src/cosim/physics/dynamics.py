@@ -24,6 +24,7 @@ import numpy as np
 from cosim.physics._jit import njit
 from cosim.physics.bearing import _FILM_OK
 from cosim.physics.newmark import (
+    MAX_BACKTRACKS,
     CondensedNewmark,
     NewmarkState,
     StepReport,
@@ -159,7 +160,10 @@ def _structure_step(
     ya_n = p[3].copy()
     a1, a4, a5 = coef[2], coef[5], coef[6]
     y = _predict(y_n, yd_n, ya_n, coef[0])
+    valid = y_n.copy()  # last iterate the bearings could evaluate
+    wall = -1  # last bearing whose film model an iterate left
     iteration = 0
+    backtracks = 0
     previous = np.inf
     while True:
         iteration += 1
@@ -168,7 +172,16 @@ def _structure_step(
             y, ydot, z, e, wz, slices, mesh_offset, shift, has_shift, kind, film, f0, k, c, q0, v0
         )
         if status != _FILM_OK:
-            return _STEP_BEARING, b, iteration, np.nan, mesh_force, y, ydot, f, x, v, a, y
+            # An iterate outside a bearing's film model (ε ≥ 1): damp the
+            # Newton step back towards the last valid iterate (line search).
+            wall = b
+            backtracks += 1
+            if backtracks > MAX_BACKTRACKS:
+                return _STEP_BEARING, b, iteration, np.nan, mesh_force, y, ydot, f, x, v, a, y
+            y = valid + 0.5 * (y - valid)
+            previous = np.inf
+            continue
+        valid = y.copy()
         y_next, f, size, done, ok = _newton_iteration(
             y, f, dfdy, dfdv, y_free, flex, a1, tolerance, previous
         )
@@ -179,7 +192,7 @@ def _structure_step(
         if done:
             break
         if iteration >= max_iterations:
-            return _STEP_NOT_CONVERGED, -1, iteration, size, mesh_force, y, ydot, f, x, v, a, y
+            return _STEP_NOT_CONVERGED, wall, iteration, size, mesh_force, y, ydot, f, x, v, a, y
     ydot = _rate(y, y_n, yd_n, ya_n, a1, a4, a5)
     x_new, v_new, a_new, y_new = _diagonal_update(x_free, gain, f, x, v, a, coef, u)
     return _STEP_OK, -1, iteration, size, mesh_force, y, ydot, f, x_new, v_new, a_new, y_new
@@ -293,7 +306,14 @@ class StructureStepper:
         if status == _STEP_SINGULAR:
             raise np.linalg.LinAlgError("Singular matrix")
         if status == _STEP_NOT_CONVERGED:
-            raise integrator.convergence_error(t, size)
+            err = integrator.convergence_error(t, size, wall_bearing=b)
+            clearance = np.array([bb.clearance for bb in self.model.params.bearings])
+            eps = np.hypot(y[2::2], y[3::2]) / clearance
+            worst = int(np.argmax(eps))
+            raise type(err)(
+                f"{err}; largest eccentricity at the last iterate: bearing {worst + 1}, "
+                f"eps = {eps[worst]:.4f}"
+            )
         return NewmarkState(t, x_new, v_new, a_new), StepReport(iterations, y_new, ydot, f)
 
     def _outputs(self, y, ydot, f, mesh_force, iterations) -> StepOutputs:

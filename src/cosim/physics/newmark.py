@@ -32,8 +32,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from cosim.errors import ConvergenceError, CosimError
+from cosim.errors import BearingContactError, ConvergenceError, CosimError
 from cosim.physics._jit import njit
+
+#: Halvings of a Newton step whose iterate left a bearing's film model (ε ≥ 1).
+MAX_BACKTRACKS = 30
 
 # f(y, ẏ, t) -> (f, df/dy, df/dẏ); shapes (m,), (m, m), (m, m).
 InterfaceForce = Callable[
@@ -440,10 +443,23 @@ class CondensedNewmark:
             y = _vector(y_guess).copy()
         iteration = 0
         previous = np.inf  # last correction, in tolerance units
+        valid, backtracks = y_n, 0  # last iterate the force could be evaluated at
+        wall = None
         while True:
             iteration += 1
             ydot = _rate(y, y_n, yd_n, ya_n, c.a1, c.a4, c.a5)
-            f, dfdy, dfdv = force(y, ydot, t)
+            try:
+                f, dfdy, dfdv = force(y, ydot, t)
+            except BearingContactError as err:
+                # An iterate outside a bearing's film model (ε ≥ 1): damp the
+                # Newton step back towards the last valid iterate (line search).
+                wall = err
+                backtracks += 1
+                if backtracks > MAX_BACKTRACKS:
+                    raise
+                y, previous = valid + 0.5 * (y - valid), np.inf
+                continue
+            valid = y
             y, f, size, done, ok = _newton_iteration(
                 y, _vector(f), _matrix(dfdy), _matrix(dfdv), y_free, self._flex, c.a1,
                 self.tolerance, previous,
@@ -454,7 +470,7 @@ class CondensedNewmark:
             if done:
                 break
             if iteration >= self.max_iterations:
-                raise self.convergence_error(t, size)
+                raise self.convergence_error(t, size, wall)
         ydot = _rate(y, y_n, yd_n, ya_n, c.a1, c.a4, c.a5)
         if self.diagonal:
             x_new, v_new, a_new, y_new = _diagonal_update(
@@ -468,11 +484,24 @@ class CondensedNewmark:
             y_new = self.interface.T @ x_new
         return NewmarkState(t, x_new, v_new, a_new), StepReport(iteration, y_new, ydot, f)
 
-    def convergence_error(self, t: float, size: float) -> ConvergenceError:
-        """The error for a step that did not converge (last correction ``size`` tolerances)."""
+    def convergence_error(
+        self, t: float, size: float, wall=None, wall_bearing: int = -1
+    ) -> ConvergenceError:
+        """The error for a step that did not converge (last correction ``size``
+        tolerances); ``wall`` (the contact error) or ``wall_bearing`` (0-based)
+        say which bearing's journal kept leaving its film model on the way."""
+        where = ""
+        if wall_bearing >= 0:
+            where = f" bearing {wall_bearing + 1}:"
+        if wall is not None or wall_bearing >= 0:
+            detail = f" ({wall})" if wall is not None else ""
+            where = (
+                f";{where} the journal kept reaching the bearing wall (eps >= 1){detail}: "
+                "the motion is more than the film can hold at this step"
+            )
         return ConvergenceError(
             f"Newton did not converge at t = {t:.6g} s after {self.max_iterations} "
-            f"iterations (last correction {size:.3g} x tolerance)"
+            f"iterations (last correction {size:.3g} x tolerance){where}"
         )
 
 
