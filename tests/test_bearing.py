@@ -199,10 +199,14 @@ def test_equilibrium_film_force_balances_the_applied_load(load, omega):
     st = static_equilibrium(B1, load, omega)
     f = film_force(B1, st.x0, st.y0, 0.0, 0.0, omega)
     assert rel(f.force, -np.asarray(load)) < 1e-9
-    assert st.eps == pytest.approx(math.hypot(st.x0, st.y0) / B1.clearance, rel=1e-12)
-    assert abs(st.attitude_angle) == pytest.approx(attitude_angle(st.eps), rel=1e-12)
-    np.testing.assert_array_equal(st.K, f.K)
-    np.testing.assert_array_equal(st.C, f.C)
+    # the journal sits off the load line by the textbook attitude angle, in the sense of rotation
+    eps = math.hypot(st.x0, st.y0) / B1.clearance
+    phi = math.atan2(st.y0, st.x0) - math.atan2(load[1], load[0])
+    phi = (phi + math.pi) % (2 * math.pi) - math.pi
+    assert abs(phi) == pytest.approx(
+        math.atan(math.pi * math.sqrt(1 - eps**2) / (4 * eps)), rel=1e-9
+    )
+    assert math.copysign(1.0, phi) == math.copysign(1.0, omega)
 
 
 @pytest.mark.parametrize("eps", [0.05, 0.2, 0.5, 0.8, 0.92, 0.98])

@@ -41,7 +41,24 @@ def test_static_json_has_the_contract_keys_and_balances_the_load(capsys):
     for key in ("eps", "attitude_angle", "x0", "y0", "K", "C"):
         assert key in data
     assert np.shape(data["K"]) == (2, 2) and np.shape(data["C"]) == (2, 2)
-    assert data["eps"] == pytest.approx(0.916, abs=0.002)
+
+    # Ocvirk: W = μωRL³/(4C²)·ε/(1−ε²)²·√(16ε² + π²(1−ε²)), solved here by bisection
+    def capacity(e):
+        return (
+            0.02
+            * 700
+            * 0.035
+            * 0.014**3
+            / (4 * (150e-6) ** 2)
+            * e
+            / (1 - e * e) ** 2
+            * math.sqrt(16 * e * e + math.pi**2 * (1 - e * e))
+        )
+
+    lo, hi = 0.0, 0.9999
+    for _ in range(100):
+        lo, hi = ((lo + hi) / 2, hi) if capacity((lo + hi) / 2) < 2047 else (lo, (lo + hi) / 2)
+    assert data["eps"] == pytest.approx(lo, rel=1e-9)
     assert math.tan(data["attitude_angle"]) == pytest.approx(
         math.pi * math.sqrt(1 - data["eps"] ** 2) / (4 * data["eps"]), rel=1e-10
     )

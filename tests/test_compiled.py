@@ -31,10 +31,11 @@ def same(a, b) -> bool:
     return np.array_equal(np.asarray(a, float), np.asarray(b, float), equal_nan=True)
 
 
+@pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed: nothing to compare")
 def test_compiled_film_kernel_is_bitwise_the_python_source():
     rng = np.random.default_rng(7)
-    c = BEARING.clearance
     for _ in range(300):
+        c = float(rng.uniform(40e-6, 250e-6))  # x**3 can differ by an ulp: any clearance
         x, y = rng.uniform(-0.7, 0.7, 2) * c
         vx, vy = rng.normal(size=2) * 2e-3
         omega = float(rng.choice([700.0, -115.9, 0.0]))
@@ -43,6 +44,7 @@ def test_compiled_film_kernel_is_bitwise_the_python_source():
             assert same(_film_core(*args, peak), _film_core.py_func(*args, peak))
 
 
+@pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed: nothing to compare")
 def test_compiled_slice_loop_and_newton_correction_are_bitwise_the_python_source():
     mesh = MeshModel()
     pts = mesh.contact_points(0.013)

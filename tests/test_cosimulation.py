@@ -96,6 +96,14 @@ def test_summary_reports_coupling_statistics(runs):
             "rejected_steps", "time_bearings_s", "time_structure_s", "time_master_s")  # fmt: skip
     for key in keys:
         assert key in s
+    split = s["time_bearings_s"] + s["time_structure_s"] + s["time_master_s"]
+    assert 0 < split <= s["master_wall_time_s"] * 1.001
+    assert s["time_bearings_s"] > 0 and s["time_structure_s"] > 0
+    # 4 bearings per evaluation round; at least the predictor round and one check per step
+    assert s["bearing_evaluations_per_step"] >= 8
+    assert s["bearing_evaluations_per_step"] == pytest.approx(
+        4 * (1 + s["structure_steps_per_step"]), rel=1e-9
+    )
     assert s["initial_force_mismatch"] < 1e-9  # the FMUs start in the coupled equilibrium
 
 

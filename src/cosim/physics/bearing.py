@@ -323,7 +323,9 @@ def _film_core(radius, length, clearance, mu, x, y, vx, vy, omega, peak_pressure
         p_max = math.nan  # not asked for: the hot path skips the 1-D search
     elif gmag > 0.0:
         p_max = _peak_pressure(eps, r, -ca, -sa, c1, s1, dnu)
-        p_max *= 0.75 * mu * length * length * gmag / (clearance**3 * r2 * r2 * r2)
+        p_max *= (
+            0.75 * mu * length * length * gmag / (clearance * clearance * clearance * r2 * r2 * r2)
+        )
     else:
         p_max = 0.0
 

@@ -306,14 +306,7 @@ class StructureStepper:
         if status == _STEP_SINGULAR:
             raise np.linalg.LinAlgError("Singular matrix")
         if status == _STEP_NOT_CONVERGED:
-            err = integrator.convergence_error(t, size, wall_bearing=b)
-            clearance = np.array([bb.clearance for bb in self.model.params.bearings])
-            eps = np.hypot(y[2::2], y[3::2]) / clearance
-            worst = int(np.argmax(eps))
-            raise type(err)(
-                f"{err}; largest eccentricity at the last iterate: bearing {worst + 1}, "
-                f"eps = {eps[worst]:.4f}"
-            )
+            raise integrator.convergence_error(t, size, b >= 0, b)
         return NewmarkState(t, x_new, v_new, a_new), StepReport(iterations, y_new, ydot, f)
 
     def _outputs(self, y, ydot, f, mesh_force, iterations) -> StepOutputs:

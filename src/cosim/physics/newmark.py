@@ -444,7 +444,7 @@ class CondensedNewmark:
         iteration = 0
         previous = np.inf  # last correction, in tolerance units
         valid, backtracks = y_n, 0  # last iterate the force could be evaluated at
-        wall = None
+        wall = -1  # the bearing (0-based) whose film model an iterate left, if known
         while True:
             iteration += 1
             ydot = _rate(y, y_n, yd_n, ya_n, c.a1, c.a4, c.a5)
@@ -453,7 +453,7 @@ class CondensedNewmark:
             except BearingContactError as err:
                 # An iterate outside a bearing's film model (ε ≥ 1): damp the
                 # Newton step back towards the last valid iterate (line search).
-                wall = err
+                wall = getattr(err, "bearing", wall)
                 backtracks += 1
                 if backtracks > MAX_BACKTRACKS:
                     raise
@@ -470,7 +470,7 @@ class CondensedNewmark:
             if done:
                 break
             if iteration >= self.max_iterations:
-                raise self.convergence_error(t, size, wall)
+                raise self.convergence_error(t, size, backtracks > 0, wall)
         ydot = _rate(y, y_n, yd_n, ya_n, c.a1, c.a4, c.a5)
         if self.diagonal:
             x_new, v_new, a_new, y_new = _diagonal_update(
@@ -485,18 +485,16 @@ class CondensedNewmark:
         return NewmarkState(t, x_new, v_new, a_new), StepReport(iteration, y_new, ydot, f)
 
     def convergence_error(
-        self, t: float, size: float, wall=None, wall_bearing: int = -1
+        self, t: float, size: float, wall: bool = False, wall_bearing: int = -1
     ) -> ConvergenceError:
         """The error for a step that did not converge (last correction ``size``
-        tolerances); ``wall`` (the contact error) or ``wall_bearing`` (0-based)
-        say which bearing's journal kept leaving its film model on the way."""
+        tolerances); ``wall``: iterates kept leaving a bearing's film model on
+        the way (``wall_bearing``, 0-based, if known)."""
         where = ""
-        if wall_bearing >= 0:
-            where = f" bearing {wall_bearing + 1}:"
-        if wall is not None or wall_bearing >= 0:
-            detail = f" ({wall})" if wall is not None else ""
+        if wall or wall_bearing >= 0:
+            which = f" bearing {wall_bearing + 1}:" if wall_bearing >= 0 else ""
             where = (
-                f";{where} the journal kept reaching the bearing wall (eps >= 1){detail}: "
+                f";{which} the journal kept reaching the bearing wall (eps >= 1): "
                 "the motion is more than the film can hold at this step"
             )
         return ConvergenceError(

@@ -34,7 +34,7 @@ import numpy as np
 import scipy.linalg
 from threadpoolctl import threadpool_limits
 
-from cosim.errors import ConvergenceError, InputError
+from cosim.errors import BearingContactError, ConvergenceError, InputError
 from cosim.physics._jit import njit
 from cosim.physics.bearing import (
     _FILM_OK,
@@ -176,7 +176,12 @@ class FilmBearings:
     def raise_failure(self, b: int, q: np.ndarray, qdot: np.ndarray) -> None:
         """Raise the error of :func:`film_force` for bearing b at its q, q̇ (4, 2)."""
         (x, y), (vx, vy) = q[b].tolist(), qdot[b].tolist()
-        film_force(self.bearings[b], x, y, vx, vy, self.speeds[b], peak_pressure=False)
+        try:
+            film_force(self.bearings[b], x, y, vx, vy, self.speeds[b], peak_pressure=False)
+        except BearingContactError as err:
+            failure = BearingContactError(f"bearing {b + 1}: {err}")
+            failure.bearing = b  # 0-based, for the callers' messages
+            raise failure from None
         raise AssertionError(f"bearing {b}: the compiled film force failed, film_force did not")
 
 
