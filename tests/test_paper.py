@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -85,3 +86,19 @@ def test_paper_cli_help_names_quick(monkeypatch, capsys):
     with pytest.raises(SystemExit):
         cli.main(["paper", "--help"])
     assert "--quick" in capsys.readouterr().out
+
+
+def test_report_numbers_are_the_reference_runs_physics(tiny_paper):
+    """The orbit figures of the report follow from the kinematics, not from fixed text:
+    z1 = 26 mesh oscillations per pinion revolution at 700 rad/s."""
+    ref = json.loads((tiny_paper / "report.json").read_text())["reference"]
+    assert ref["revolutions"] == pytest.approx(30 / 26)
+    assert ref["oscillations"] == 26
+    assert ref["dominant_order"] == 26
+    assert ref["f_mesh"] == pytest.approx(700 * 26 / (2 * np.pi), rel=1e-9)
+    assert ref["f_rev"] == pytest.approx(700 / (2 * np.pi), rel=0.05)
+    text = (tiny_paper / "report.md").read_text()
+    assert (
+        f"**{ref['oscillations']}\noscillations**" in text
+        or f"**{ref['oscillations']} oscillations**" in text
+    )
