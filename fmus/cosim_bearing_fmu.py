@@ -13,17 +13,12 @@ The FMU bundles the ``cosim`` package in its resources and imports that copy.
 import sys
 from pathlib import Path
 
-# Import the cosim copy bundled next to this script (resources/), and drop a
-# cosim that an FMU unloaded earlier in this process left behind.
-_HERE = str(Path(__file__).resolve().parent)
-_ADDED = _HERE not in sys.path
-if _ADDED:
-    sys.path.insert(0, _HERE)
-for _pkg in ("cosim", "pythonfmu"):
-    _mod = sys.modules.get(_pkg)
-    if _mod is not None and not Path(getattr(_mod, "__file__", None) or _HERE).exists():
-        for _name in [n for n in sys.modules if n == _pkg or n.startswith(_pkg + ".")]:
-            del sys.modules[_name]
+# The slave's folder (the FMU's resources) holds the bootstrap and the bundled cosim.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from cosim_fmu_bootstrap import release, use_bundled  # noqa: E402
+
+sys.path.pop(0)
+_ADDED = use_bundled(__file__)
 
 from pythonfmu import DefaultExperiment, Fmi2Slave  # noqa: E402
 from pythonfmu.enums import Fmi2Status  # noqa: E402
@@ -44,8 +39,7 @@ from cosim.fmi.ports import (  # noqa: E402
 )
 from cosim.physics.bearing import JournalBearing, film_force, static_equilibrium  # noqa: E402
 
-if _ADDED:  # imported: leave the host's sys.path as it was (child processes inherit it)
-    sys.path.remove(_HERE)
+release(__file__, _ADDED)
 
 
 class ShortJournalBearing(Fmi2Slave):

@@ -20,17 +20,12 @@ The FMU bundles the ``cosim`` package in its resources and imports that copy.
 import sys
 from pathlib import Path
 
-# Import the cosim copy bundled next to this script (resources/), and drop a
-# cosim that an FMU unloaded earlier in this process left behind.
-_HERE = str(Path(__file__).resolve().parent)
-_ADDED = _HERE not in sys.path
-if _ADDED:
-    sys.path.insert(0, _HERE)
-for _pkg in ("cosim", "pythonfmu"):
-    _mod = sys.modules.get(_pkg)
-    if _mod is not None and not Path(getattr(_mod, "__file__", None) or _HERE).exists():
-        for _name in [n for n in sys.modules if n == _pkg or n.startswith(_pkg + ".")]:
-            del sys.modules[_name]
+# The slave's folder (the FMU's resources) holds the bootstrap and the bundled cosim.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from cosim_fmu_bootstrap import release, use_bundled  # noqa: E402
+
+sys.path.pop(0)
+_ADDED = use_bundled(__file__)
 
 import numpy as np  # noqa: E402
 from pythonfmu import DefaultExperiment, Fmi2Slave  # noqa: E402
@@ -57,8 +52,7 @@ from cosim.fmi.system import (  # noqa: E402
 from cosim.physics.dynamics import BearingLinearisation, StructureStepper  # noqa: E402
 from cosim.physics.structure import N_BEARINGS, SystemParameters  # noqa: E402
 
-if _ADDED:  # imported: leave the host's sys.path as it was (child processes inherit it)
-    sys.path.remove(_HERE)
+release(__file__, _ADDED)
 
 _PAPER = SystemParameters()
 

@@ -53,6 +53,9 @@ CAPABILITIES = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
 
 DEFAULT_OUT = Path("build") / "fmus"
 
+#: Module every slave imports first (fmus/), bundled into each FMU's resources.
+BOOTSTRAP = "cosim_fmu_bootstrap.py"
+
 
 class BuildError(CosimError):
     """An FMU could not be built or failed validation."""
@@ -188,7 +191,12 @@ def build_fmu(name: str, out_dir: Path, validate: bool = True) -> BuiltFMU:
     script = fmus_dir() / FMU_SCRIPTS[name]
     out_dir.mkdir(parents=True, exist_ok=True)
     path = Path(
-        FmuBuilder.build_FMU(script, dest=out_dir, project_files=[_PACKAGE_DIR], **CAPABILITIES)
+        FmuBuilder.build_FMU(
+            script,
+            dest=out_dir,
+            project_files=[_PACKAGE_DIR, fmus_dir() / BOOTSTRAP],
+            **CAPABILITIES,
+        )
     )
     if path.name != f"{name}.fmu":  # pragma: no cover - model name = class name
         raise BuildError(f"{script} built {path.name}, expected {name}.fmu")
