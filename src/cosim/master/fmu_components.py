@@ -7,6 +7,7 @@ component and the call.
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import shutil
@@ -15,7 +16,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
 from cosim.errors import ComponentFailure, CosimError, InputError
 from cosim.io.archive import safe_extract
@@ -83,6 +84,7 @@ class FMUInstance:
         self.unzipdir = str(extraction_dir(self.path))
         self.calls = 0
         self.dead = False
+        self._accessors: dict = {}
         self.fmu = FMU2Slave(
             guid=self.md.guid,
             unzipDirectory=self.unzipdir,
@@ -152,10 +154,48 @@ class FMUInstance:
         return [self.variable(n).valueReference for n in names]
 
     def get(self, refs: list[int]) -> np.ndarray:
-        return np.array(self._call("getReal", refs))
+        """Real values of ``refs`` (one fmi2GetReal call)."""
+        return self.real_getter(refs)()
 
     def set(self, refs: list[int], values) -> None:
-        self._call("setReal", refs, [float(v) for v in values])
+        """Set the Real values of ``refs`` (one fmi2SetReal call)."""
+        self.real_setter(refs)(values)
+
+    def real_getter(self, refs: list[int]):
+        """A function returning the Real values of ``refs`` as a new array.
+
+        The value-reference and value buffers are built once (fmpy's getReal
+        builds them per call, which cost more than the bearing physics).
+        """
+        key = ("get", tuple(refs))
+        if key not in self._accessors:
+            n = len(refs)
+            vr = (fmi2ValueReference * n)(*refs)
+            out = np.zeros(n)
+            ptr = out.ctypes.data_as(ctypes.POINTER(fmi2Real))
+
+            def get() -> np.ndarray:
+                self._call("fmi2GetReal", self.fmu.component, vr, n, ptr)
+                return out.copy()
+
+            self._accessors[key] = get
+        return self._accessors[key]
+
+    def real_setter(self, refs: list[int]):
+        """A function setting the Real values of ``refs`` from a sequence of floats."""
+        key = ("set", tuple(refs))
+        if key not in self._accessors:
+            n = len(refs)
+            vr = (fmi2ValueReference * n)(*refs)
+            buf = np.zeros(n)
+            ptr = buf.ctypes.data_as(ctypes.POINTER(fmi2Real))
+
+            def set_(values) -> None:
+                buf[:] = values
+                self._call("fmi2SetReal", self.fmu.component, vr, n, ptr)
+
+            self._accessors[key] = set_
+        return self._accessors[key]
 
     def close(self) -> None:
         """Terminate and free the instance (the shared extraction stays).
@@ -172,12 +212,12 @@ class FMUBearing:
 
     def __init__(self, instance: FMUInstance) -> None:
         self.instance = instance
-        self._in = instance.refs(BEARING_INPUTS)
-        self._out = instance.refs(BEARING_OUTPUTS)
+        self._set_in = instance.real_setter(instance.refs(BEARING_INPUTS))
+        self._get_out = instance.real_getter(instance.refs(BEARING_OUTPUTS))
 
     def evaluate(self, u):
-        self.instance.set(self._in, u)
-        out = self.instance.get(self._out)
+        self._set_in(u)
+        out = self._get_out()
         if not np.all(np.isfinite(out)):
             bad = [n for n, v in zip(BEARING_OUTPUTS, out, strict=True) if not np.isfinite(v)]
             raise NonFiniteOutput(
@@ -192,13 +232,19 @@ class FMUStructure:
 
     def __init__(self, instance: FMUInstance) -> None:
         self.instance = instance
-        self._in = instance.refs(
-            [f"b{b + 1}_{f}" for b in range(N_BEARINGS) for f in STRUCTURE_BEARING_INPUTS]
+        self._set_in = instance.real_setter(
+            instance.refs(
+                [f"b{b + 1}_{f}" for b in range(N_BEARINGS) for f in STRUCTURE_BEARING_INPUTS]
+            )
         )
-        self._out = instance.refs(
-            [f"b{b + 1}_{f}" for b in range(N_BEARINGS) for f in STRUCTURE_BEARING_OUTPUTS]
+        self._get_out = instance.real_getter(
+            instance.refs(
+                [f"b{b + 1}_{f}" for b in range(N_BEARINGS) for f in STRUCTURE_BEARING_OUTPUTS]
+            )
         )
-        self._monitors = instance.refs(["mesh_force", "transmission_error"])
+        self._get_monitors = instance.real_getter(
+            instance.refs(["mesh_force", "transmission_error"])
+        )
 
     def get_state(self):
         return self.instance._call("getFMUstate")
@@ -213,7 +259,7 @@ class FMUStructure:
         values = np.hstack(
             [force, stiffness.reshape(N_BEARINGS, 4), damping.reshape(N_BEARINGS, 4), point]
         )
-        self.instance.set(self._in, values.ravel())
+        self._set_in(values.ravel())
 
     def do_step(self, t: float, h: float) -> None:
         ok = self.instance._call("doStep", currentCommunicationPoint=t, communicationStepSize=h)
@@ -221,13 +267,13 @@ class FMUStructure:
             raise CosimError(f"FMU {self.instance.name}: doStep at t = {t:.6g} s returned {ok}")
 
     def interface_outputs(self) -> np.ndarray:
-        out = self.instance.get(self._out).reshape(N_BEARINGS, 4)
+        out = self._get_out().reshape(N_BEARINGS, 4)
         if not np.all(np.isfinite(out)):
             raise CosimError(f"FMU {self.instance.name} returned non-finite journal motion")
         return out
 
     def monitors(self) -> tuple[float, float]:
-        mesh_force, te = self.instance.get(self._monitors)
+        mesh_force, te = self._get_monitors()
         return float(mesh_force), float(te)
 
     def static_bearing_forces(self) -> np.ndarray:
