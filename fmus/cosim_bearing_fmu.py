@@ -2,7 +2,9 @@
 
 Stateless, direct feedthrough: the outputs are the film force, its exact
 tangents and diagnostics of :func:`cosim.physics.bearing.film_force` at the
-current inputs, evaluated once per input set (cached for the ~18 getters).
+current inputs, evaluated once per input set (one getReal of many outputs
+reads one cached list). The peak pressure, a 1-D search, is computed only
+when p_max is read.
 Inputs x, y that the importer never sets follow the static equilibrium of
 ``static_load`` (along −y) at the current omega, so a bare ``fmpy simulate``
 shows the bearing at rest in its equilibrium.
@@ -10,6 +12,7 @@ shows the bearing at rest in its equilibrium.
 The FMU bundles the ``cosim`` package in its resources and imports that copy.
 """
 
+import math
 import sys
 from pathlib import Path
 
@@ -27,6 +30,7 @@ from cosim.errors import BearingContactError, CosimError  # noqa: E402
 from cosim.fmi.ports import (  # noqa: E402
     BEARING_GEOMETRY,
     BEARING_INPUTS,
+    BEARING_OUTPUT_INDEX,
     BEARING_OUTPUTS,
     EVAL_ECHO,
     Ports,
@@ -40,6 +44,8 @@ from cosim.fmi.ports import (  # noqa: E402
 from cosim.physics.bearing import JournalBearing, film_force, static_equilibrium  # noqa: E402
 
 release(__file__, _ADDED)
+
+_MOTION = ("x", "y", "vx", "vy")  # the inputs that change every evaluation
 
 
 class ShortJournalBearing(Fmi2Slave):
@@ -62,7 +68,8 @@ class ShortJournalBearing(Fmi2Slave):
         self._in = {"x": None, "y": None, "vx": 0.0, "vy": 0.0, "omega": 700.0}
         self._bearing = None
         self._static = None
-        self._out = None
+        self._out = None  # outputs at the current inputs (BEARING_OUTPUTS order)
+        self._p_max = None  # peak pressure at the current inputs
 
         ports = Ports(self)
         for name, unit, desc, _ in BEARING_GEOMETRY:
@@ -80,7 +87,11 @@ class ShortJournalBearing(Fmi2Slave):
         for name, unit, desc in BEARING_OUTPUTS:
             echo = EVAL_ECHO.get(name)
             depends, kind = ((echo,), "constant") if echo else (inputs, "dependent")
-            ports.output(name, unit, desc, self._out_getter(name), depends, kind)
+            getter = self._peak_pressure if name == "p_max" else self._out_getter(name)
+            ports.output(name, unit, desc, getter, depends, kind)
+        block = {n: i for n, i in BEARING_OUTPUT_INDEX.items() if n != "p_max"}
+        ports.output_block(block, self._outputs)
+        ports.input_array({n: i for i, n in enumerate(_MOTION)}, self._store_motion)
         self.ports = ports
 
     # -- variable access ---------------------------------------------------
@@ -91,7 +102,7 @@ class ShortJournalBearing(Fmi2Slave):
     def _par_setter(self, name):
         def setter(value):
             self._par[name] = float(value)
-            self._bearing = self._static = self._out = None
+            self._bearing = self._static = self._out = self._p_max = None
 
         return setter
 
@@ -101,14 +112,25 @@ class ShortJournalBearing(Fmi2Slave):
     def _in_setter(self, name):
         def setter(value):
             self._in[name] = float(value)
-            self._out = None
+            self._out = self._p_max = None
             if name == "omega":
                 self._static = None
 
         return setter
 
+    def _store_motion(self, indices, values) -> None:
+        """x, y, vx, vy set together (the master's one setReal per evaluation)."""
+        inputs = self._in
+        for i, value in zip(indices, values, strict=True):
+            inputs[_MOTION[i]] = float(value)
+        self._out = self._p_max = None
+
     def _out_getter(self, name):
-        return lambda: (self._out or self._evaluate())[name]
+        i = BEARING_OUTPUT_INDEX[name]
+        return lambda: self._outputs()[i]
+
+    def _outputs(self) -> list[float]:
+        return self._out if self._out is not None else self._evaluate()
 
     # -- physics calls -----------------------------------------------------
 
@@ -129,10 +151,17 @@ class ShortJournalBearing(Fmi2Slave):
             value = self._static.x0 if name == "x" else self._static.y0
         return value
 
-    def _evaluate(self) -> dict:
+    def _state(self) -> tuple[float, float, float, float, float]:
+        i = self._in
+        x, y = i["x"], i["y"]
+        if x is None or y is None:
+            x, y = self._input("x"), self._input("y")
+        return x, y, i["vx"], i["vy"], i["omega"]
+
+    def _evaluate(self) -> list[float]:
         try:
-            x, y, vx, vy, omega = (self._input(n) for n in ("x", "y", "vx", "vy", "omega"))
-            film = film_force(self._journal_bearing(), x, y, vx, vy, omega)
+            x, y, vx, vy, omega = self._state()
+            film = film_force(self._journal_bearing(), x, y, vx, vy, omega, peak_pressure=False)
         except BearingContactError as err:
             # Outside the film model's range: say so and answer NaN rather than
             # raise (pythonfmu turns an exception into fmi2Fatal, after which
@@ -145,6 +174,16 @@ class ShortJournalBearing(Fmi2Slave):
             raise
         self._out = bearing_output_values(film, x, y, vx, vy)
         return self._out
+
+    def _peak_pressure(self) -> float:
+        if self._p_max is None:
+            if math.isnan(self._outputs()[0]):  # outside the film model
+                self._p_max = math.nan
+            else:
+                x, y, vx, vy, omega = self._state()
+                film = film_force(self._journal_bearing(), x, y, vx, vy, omega)
+                self._p_max = float(film.p_max)
+        return self._p_max
 
     def exit_initialization_mode(self) -> None:
         self._journal_bearing()  # reject an invalid geometry now, with its message
@@ -161,7 +200,7 @@ class ShortJournalBearing(Fmi2Slave):
         if state["par"] != self._par:
             self._bearing = None
         self._par, self._in = dict(state["par"]), dict(state["in"])
-        self._static = self._out = None
+        self._static = self._out = self._p_max = None
 
     get_real = get_real
     set_real = set_real

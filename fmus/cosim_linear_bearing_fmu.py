@@ -13,6 +13,7 @@ pressure field). Inputs x, y never set start at the static position.
 The FMU bundles the ``cosim`` package in its resources and imports that copy.
 """
 
+import math
 import sys
 from pathlib import Path
 
@@ -31,6 +32,7 @@ from cosim.errors import CosimError  # noqa: E402
 from cosim.fmi.ports import (  # noqa: E402
     BEARING_GEOMETRY,
     BEARING_INPUTS,
+    BEARING_OUTPUT_INDEX,
     BEARING_OUTPUTS,
     EVAL_ECHO,
     Ports,
@@ -93,6 +95,7 @@ class LinearJournalBearing(Fmi2Slave):
             if name in ("Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy", "p_max"):
                 desc += " (constant, at the static equilibrium)"
             ports.output(name, unit, desc, self._out_getter(name), depends, kind)
+        ports.output_block(BEARING_OUTPUT_INDEX, self._outputs)
         self.ports = ports
 
     # -- variable access ---------------------------------------------------
@@ -121,7 +124,11 @@ class LinearJournalBearing(Fmi2Slave):
         return setter
 
     def _out_getter(self, name):
-        return lambda: (self._out or self._evaluate())[name]
+        i = BEARING_OUTPUT_INDEX[name]
+        return lambda: self._outputs()[i]
+
+    def _outputs(self) -> list[float]:
+        return self._out if self._out is not None else self._evaluate()
 
     # -- physics calls -----------------------------------------------------
 
@@ -148,7 +155,7 @@ class LinearJournalBearing(Fmi2Slave):
             value = st.x0 if name == "x" else st.y0
         return value
 
-    def _evaluate(self) -> dict:
+    def _evaluate(self) -> list[float]:
         try:
             bearing, st, model = self._linearisation()
             x, y, vx, vy = (self._input(n) for n in ("x", "y", "vx", "vy"))
@@ -156,24 +163,14 @@ class LinearJournalBearing(Fmi2Slave):
             self.log(f"{self.instance_name}: {err}", Fmi2Status.error)
             raise
         f, k, c = (a[0] for a in model.evaluate(np.array([[x, y]]), np.array([[vx, vy]]), 0.0))
-        eps = float(np.hypot(x, y)) / bearing.clearance
-        out = {"Fx": float(f[0]), "Fy": float(f[1])}
-        for i, row in enumerate("xy"):
-            for j, col in enumerate("xy"):
-                out[f"K{row}{col}"] = float(k[i, j])
-                out[f"C{row}{col}"] = float(c[i, j])
-        out.update(
-            eps=eps,
-            h_min=bearing.clearance * (1.0 - eps),
-            p_max=float(st.film.p_max),
-            attitude_angle=attitude_angle(out["Fx"], out["Fy"], x, y),
-            x_eval=x,
-            y_eval=y,
-            vx_eval=vx,
-            vy_eval=vy,
-        )
-        self._out = out
-        return out
+        eps = math.hypot(x, y) / bearing.clearance
+        fx, fy = float(f[0]), float(f[1])
+        self._out = [
+            fx, fy, *k.ravel().tolist(), *c.ravel().tolist(),
+            eps, attitude_angle(fx, fy, x, y), bearing.clearance * (1.0 - eps),
+            float(st.film.p_max), x, y, vx, vy,
+        ]  # fmt: skip
+        return self._out
 
     def exit_initialization_mode(self) -> None:
         try:

@@ -97,6 +97,18 @@ class GearShaftStructure(Fmi2Slave):
         for name, unit, desc in STRUCTURE_OUTPUTS:
             ports.output(name, unit, desc, self._global_getter(name))
         ports.initial_depends_on_inputs = False  # the run starts from the static state
+        # The master moves all bearing inputs in one setReal and reads all
+        # journal outputs in one getReal: one array store, one list.
+        width = len(BEARING_INPUT_FIELDS)
+        ports.input_array(
+            {f"b{b + 1}_{f}": b * width + j for b in range(N_BEARINGS)
+             for j, (f, _, _) in enumerate(BEARING_INPUT_FIELDS)},
+            self._store_inputs,
+        )  # fmt: skip
+        names = [f"b{b + 1}_{f}" for b in range(N_BEARINGS) for f, _, _ in BEARING_OUTPUT_FIELDS]
+        names += [name for name, _, _ in STRUCTURE_OUTPUTS[:6]]
+        ports.output_block({n: i for i, n in enumerate(names)}, self._output_list)
+        self._listed = (None, [])  # (StepOutputs, its values in block order)
         self.ports = ports
 
     # -- variable access ---------------------------------------------------
@@ -106,7 +118,8 @@ class GearShaftStructure(Fmi2Slave):
 
     def _par_setter(self, name, kind):
         def setter(value):
-            self._par[name] = kind(value)
+            # a new dict (never changed in place): saved states share it
+            self._par = {**self._par, name: kind(value)}
             self._model = self._stepper = None
 
         return setter
@@ -124,6 +137,24 @@ class GearShaftStructure(Fmi2Slave):
             self._set[b, j] = True
 
         return setter
+
+    def _store_inputs(self, flat_indices, values) -> None:
+        flat_indices = np.asarray(flat_indices)
+        if len(flat_indices) == self._u.size and self._set.all():
+            self._u.ravel()[flat_indices] = values  # every input in one go (the master)
+        else:
+            self._u.flat[flat_indices] = values
+            self._set.flat[flat_indices] = True
+
+    def _output_list(self) -> list[float]:
+        """Journal motion per bearing, mesh force, TE, wheel motion (block order)."""
+        out = self._started().outputs
+        if self._listed[0] is not out:
+            pos, vel = out.position.tolist(), out.velocity.tolist()
+            values = [v for b in range(N_BEARINGS) for v in (*pos[b], *vel[b])]
+            values += [out.mesh_force, out.transmission_error, *out.wheel_motion.ravel().tolist()]
+            self._listed = (out, values)
+        return self._listed[1]
 
     def _journal_getter(self, b, j):
         def getter():
@@ -166,13 +197,13 @@ class GearShaftStructure(Fmi2Slave):
         return self._stepper
 
     def _linearisation(self) -> BearingLinearisation:
-        u = self._u
+        u = self._u.copy()  # the step may keep it: a copy, then views of it
         return BearingLinearisation(
-            force=u[:, 0:2].copy(),
-            stiffness=u[:, 2:6].reshape(N_BEARINGS, 2, 2).copy(),
-            damping=u[:, 6:10].reshape(N_BEARINGS, 2, 2).copy(),
-            position=u[:, 10:12].copy(),
-            velocity=u[:, 12:14].copy(),
+            force=u[:, 0:2],
+            stiffness=u[:, 2:6].reshape(N_BEARINGS, 2, 2),
+            damping=u[:, 6:10].reshape(N_BEARINGS, 2, 2),
+            position=u[:, 10:12],
+            velocity=u[:, 12:14],
         )
 
     def exit_initialization_mode(self) -> None:
@@ -199,15 +230,15 @@ class GearShaftStructure(Fmi2Slave):
 
     def _get_fmu_state(self) -> dict:
         return {
-            "par": dict(self._par),
+            "par": self._par,
             "u": self._u.copy(),
             "set": self._set.copy(),
             "stepper": None if self._stepper is None else self._stepper.get_state(),
         }
 
     def _set_fmu_state(self, state: dict) -> None:
-        if state["par"] != self._par or self._model is None:
-            self._par = dict(state["par"])
+        if (state["par"] is not self._par and state["par"] != self._par) or self._model is None:
+            self._par = state["par"]
             self._model = self._stepper = None
             self._ensure_model()
         self._u, self._set = state["u"].copy(), state["set"].copy()

@@ -99,10 +99,12 @@ def test_summary_reports_coupling_statistics(runs):
     split = s["time_bearings_s"] + s["time_structure_s"] + s["time_master_s"]
     assert 0 < split <= s["master_wall_time_s"] * 1.001
     assert s["time_bearings_s"] > 0 and s["time_structure_s"] > 0
-    # 4 bearings per evaluation round; at least the predictor round and one check per step
+    # 4 bearings per evaluation round: the predictor round, then one after every
+    # structure step except those accepted on Newton's quadratic prediction
     assert s["bearing_evaluations_per_step"] >= 8
+    assert 0 < s["quadratic_accepts_per_step"] < 1
     assert s["bearing_evaluations_per_step"] == pytest.approx(
-        4 * (1 + s["structure_steps_per_step"]), rel=1e-9
+        4 * (1 + s["structure_steps_per_step"] - s["quadratic_accepts_per_step"]), rel=1e-9
     )
     assert s["initial_force_mismatch"] < 1e-9  # the FMUs start in the coupled equilibrium
 

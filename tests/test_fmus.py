@@ -194,6 +194,28 @@ def test_bearing_fmu_equals_film_force_on_random_states(fmus):
         slave.close()
 
 
+def test_bearing_outputs_follow_every_input_change_in_any_read_pattern(fmus):
+    """The master reads the ten force outputs as one block and never p_max (computed
+    on demand): after each new input set, every partial read must be fresh."""
+    rng = np.random.default_rng(11)
+    slave = Slave(fmus["ShortJournalBearing"])
+    forces = OUTPUT_NAMES[:10]
+    try:
+        for state in _random_states(rng, BEARING_1, 12):
+            slave.set(["x", "y", "vx", "vy", "omega"], state)
+            expected = film_outputs(BEARING_1, *state)
+            got = slave.get(forces)
+            assert got == pytest.approx([expected[n] for n in forces], rel=1e-12)
+            assert slave.get(["p_max"])[0] == pytest.approx(expected["p_max"], rel=1e-12)
+            slave.set(["vx"], [state[2] + 0.01])  # one input alone: outputs move
+            moved = film_outputs(BEARING_1, state[0], state[1], state[2] + 0.01, *state[3:])
+            assert slave.get(["Fx", "p_max"]) == pytest.approx(
+                [moved["Fx"], moved["p_max"]], rel=1e-12
+            )
+    finally:
+        slave.close()
+
+
 def test_two_bearing_instances_with_different_parameters_stay_independent(fmus):
     geometry = {"diameter": 0.090, "length": 0.018, "clearance": 110e-6, "viscosity": 0.02}
     a = Slave(fmus["ShortJournalBearing"], "bearing1")

@@ -6,7 +6,12 @@ import pytest
 
 from cosim.errors import InputError
 from cosim.master.components import PhysicsStructure, physics_bearings
-from cosim.master.convergence import Predictor, ScaledCriterion
+from cosim.master.convergence import (
+    Predictor,
+    QuadraticConvergence,
+    ResidualCriterion,
+    ScaledCriterion,
+)
 from cosim.master.coupling import COUPLINGS, make_coupling
 from cosim.master.master import CoSimulation
 from cosim.physics.dynamics import StructureStepper
@@ -44,7 +49,7 @@ def error_over_clearance(model, positions, reference):
 
 def test_newton_coupling_reproduces_the_monolithic_solver(model, reference):
     positions, master = run_master(model, "newton", 160)
-    assert error_over_clearance(model, positions, reference) < 1e-7
+    assert error_over_clearance(model, positions, reference) < 1e-6  # the issue's bound
     stats = master.stats.as_dict()
     assert stats["coupling_iterations_mean"] <= 3.0
     assert stats["rejected_steps"] == 0
@@ -98,3 +103,40 @@ def test_predictor_extrapolates_polynomials_exactly_to_its_order():
     lin.accept(np.array([3.0]), 0.5)
     assert lin.predict(0.5)[0] == pytest.approx(5.0)
     assert lin.predict(0.25)[0] == pytest.approx(3.0)  # step change: hold the last value
+
+
+def _evaluation(force, stiffness, damping):
+    return np.array([*force, *np.ravel(stiffness), *np.ravel(damping)])
+
+
+def test_residual_criterion_reads_a_force_residual_as_the_displacement_it_stands_for():
+    """|δF| / (‖K + (2/h) C‖_F · C): K = 1e8 N/m, C = 2e4 N·s/m, h = 1e-5 s, so
+    the dynamic stiffness is √2·(1e8 + 4e9) N/m per axis pair (diagonal K, C)."""
+    h, clearance = 1e-5, 150e-6
+    k, c = np.diag([1e8, 1e8]), np.diag([2e4, 2e4])
+    evals = np.tile(_evaluation([10.0, -2000.0], k, c), (4, 1))
+    u = np.zeros((4, 4))
+    u_out = np.zeros((4, 4))
+    u_out[:, 0] = 1e-7  # the structure moved x by 0.1 µm ...
+    evals_out = np.tile(_evaluation([10.0 - 1e8 * 1e-7, -2000.0], k, c), (4, 1))
+    criterion = ResidualCriterion(np.full(4, clearance))
+    # ... and the film force followed the linearisation exactly: no residual
+    assert criterion.residual(evals, u, u_out, evals_out, h) == pytest.approx(0.0, abs=1e-18)
+    evals_out[2, 1] += 5.0  # a 5 N mismatch in bearing 3
+    expected = 5.0 / (np.sqrt(2) * (1e8 + 2 / h * 2e4) * clearance)
+    assert criterion.residual(evals, u, u_out, evals_out, h) == pytest.approx(expected, rel=1e-12)
+
+
+def test_quadratic_convergence_predicts_only_from_enough_well_resolved_observations():
+    quad = QuadraticConvergence(tolerance=1e-9, safety=0.1, memory=8)
+    assert not quad.next_below(1e-9)  # nothing observed yet
+    for _ in range(8):
+        quad.observe(1e-6, 1e-9)  # M = 1e3
+        quad.observe(1e-12, 1e-13)  # below 10 tolerances: rounding, not recorded
+    # M r² <= 0.1 · 1e-9 holds for r <= 3.16e-7
+    assert quad.next_below(3.0e-7) and not quad.next_below(3.3e-7)
+    quad.observe(1e-6, 1e-8)  # a worse contraction (M = 1e4) tightens it to r <= 1e-7
+    assert quad.next_below(0.99e-7) and not quad.next_below(1.01e-7)
+    for _ in range(8):
+        quad.observe(1e-6, 1e-9)  # ... until it leaves the memory
+    assert quad.next_below(3.0e-7)

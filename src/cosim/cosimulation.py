@@ -186,7 +186,7 @@ def simulate(
     torque: float | None = None,
     unbalance: float | None = None,
     bearing: str | None = None,
-    tolerance: float = 1e-8,
+    tolerance: float = 1e-9,
 ) -> dict:
     """Co-simulate an SSP system through its FMUs; writes results.csv and summary.json.
 
@@ -249,7 +249,7 @@ def _run(run: CoSimRun, spec, roles: Roles, algo, out_dir, periods, tolerance) -
         "system": str(spec.path),
     }
     u = structure.interface_outputs()
-    forces = np.array([b.evaluate(u[k])[0] for k, b in enumerate(bearings)])
+    forces = np.array([b.evaluate(u[k])[:2] for k, b in enumerate(bearings)])
     static = structure.static_bearing_forces()
     mismatch = float(
         np.max(np.linalg.norm(forces - static, axis=1) / np.linalg.norm(static, axis=1))

@@ -25,3 +25,7 @@ class ConvergenceError(CosimError):
 class ComponentFailure(CosimError):
     """A component can no longer be used (an FMU reported fmi2Fatal or crashed a
     call): the run stops at once, without retrying the step."""
+
+
+class NonFiniteOutput(CosimError):
+    """A component answered NaN or Inf (e.g. a bearing outside its model's range)."""

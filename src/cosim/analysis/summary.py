@@ -69,16 +69,18 @@ class RunRecorder:
     ) -> None:
         """One accepted step: journal positions q (m), velocities (m/s) and
         film forces (N), each shape (4, 2); mesh force (N); TE (m)."""
-        q, qdot, force = (np.reshape(a, (N_BEARINGS, 2)) for a in (q, qdot, force))
         row = np.empty(1 + 6 * N_BEARINGS + 2)
         row[0] = t
-        block = np.hstack([q, qdot, force])  # (4, 6): x y vx vy Fx Fy
-        row[1 : 1 + 6 * N_BEARINGS] = block.ravel()
+        block = row[1 : 1 + 6 * N_BEARINGS].reshape(N_BEARINGS, 6)  # x y vx vy Fx Fy
+        block[:, 0:2] = np.reshape(q, (N_BEARINGS, 2))
+        block[:, 2:4] = np.reshape(qdot, (N_BEARINGS, 2))
+        block[:, 4:6] = np.reshape(force, (N_BEARINGS, 2))
         row[-2], row[-1] = mesh_force, transmission_error
         self.writer.append(row)
-        self._ring[self._count % self.window] = np.hypot(force[:, 0], force[:, 1])
+        self._ring[self._count % self.window] = np.hypot(block[:, 4], block[:, 5])
         self._count += 1
-        self.eps_max = np.maximum(self.eps_max, np.hypot(q[:, 0], q[:, 1]) / self.clearances)
+        np.maximum(self.eps_max, np.hypot(block[:, 0], block[:, 1]) / self.clearances,
+                   out=self.eps_max)  # fmt: skip
         if self._count > self.steps // 2:
             self.mesh_force_max = max(self.mesh_force_max, float(mesh_force))
         self.iterations_sum += iterations

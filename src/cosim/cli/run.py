@@ -34,7 +34,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--coupling", choices=("newton", "aitken", "iqn-ils", "explicit"), default="newton"
     )
     p.add_argument(
-        "--tolerance", type=float, default=1e-8, help="relative interface tolerance (cosim)"
+        "--tolerance", type=float, default=1e-9, help="relative interface tolerance (cosim)"
     )
     p.add_argument("--plot", action="store_true", help="also write PNG plots in the output folder")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")

@@ -23,8 +23,11 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from xml.etree.ElementTree import Element, SubElement
 
+import numpy as np
 from pythonfmu.enums import Fmi2Causality, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real, ScalarVariable
+
+_MAX_PLANS = 64  # cached getReal / setReal value-reference lists per slave
 
 #: SI base-unit exponents of every unit the FMUs use (FMI 2.0 <BaseUnit>).
 UNIT_BASE: dict[str, dict[str, int]] = {
@@ -88,6 +91,14 @@ class Ports:
         #: value reference → getter / setter of the Real variables (fast access)
         self.real_getters: dict[int, Callable[[], float]] = {}
         self.real_setters: dict[int, Callable[[float], None]] = {}
+        #: outputs read from one list (see :meth:`output_block`): vr → position
+        self.block_positions: dict[int, int] = {}
+        self.block_values: Callable[[], list[float]] | None = None
+        #: inputs stored in one array (see :meth:`input_array`): vr → flat index
+        self.array_indices: dict[int, int] = {}
+        self.array_store: Callable[[object, list[float]], None] | None = None
+        self._get_plans: dict[tuple, list[int] | None] = {}
+        self._set_plans: dict[tuple, np.ndarray | None] = {}
 
     def _register(self, var: ScalarVariable) -> None:
         self._slave.register_variable(var, nested=False)
@@ -168,14 +179,67 @@ class Ports:
         )
         self.outputs[name] = OutputDependency(tuple(depends), kind)
 
+    def output_block(self, positions: dict[str, int], values: Callable[[], list[float]]) -> None:
+        """Declare outputs (name → position) whose values are ``values()[position]``.
+
+        A getReal of block outputs only then calls ``values()`` once (the slave
+        caches it per input set) instead of one getter per variable.
+        """
+        refs = {v.name: v.value_reference for v in self._slave.vars.values()}
+        self.block_positions = {refs[n]: i for n, i in positions.items()}
+        self.block_values = values
+
+    def input_array(
+        self, indices: dict[str, int], store: Callable[[object, list[float]], None]
+    ) -> None:
+        """Declare inputs (name → flat index) that live in one array of the slave.
+
+        A setReal of such inputs then calls ``store(flat_indices, values)``
+        once instead of one setter per variable; ``flat_indices`` is an int
+        array, or a tuple of ints for up to 8 inputs.
+        """
+        refs = {v.name: v.value_reference for v in self._slave.vars.values()}
+        self.array_indices = {refs[n]: i for n, i in indices.items()}
+        self.array_store = store
+
+    def get_plan(self, vrs: list[int]) -> list[int] | None:
+        """Block positions of ``vrs`` if all are block outputs, else None (cached)."""
+        key = tuple(vrs)
+        plan = self._get_plans.get(key, False)
+        if plan is False:
+            pos = self.block_positions
+            plan = [pos[vr] for vr in key] if all(vr in pos for vr in key) else None
+            if len(self._get_plans) < _MAX_PLANS:
+                self._get_plans[key] = plan
+        return plan
+
+    def set_plan(self, vrs: list[int]) -> np.ndarray | tuple[int, ...] | None:
+        """Flat array indices (int array) of ``vrs`` if all are array inputs, else None (cached)."""
+        key = tuple(vrs)
+        plan = self._set_plans.get(key, False)
+        if plan is False:
+            idx = self.array_indices
+            plan = np.array([idx[vr] for vr in key]) if all(vr in idx for vr in key) else None
+            if plan is not None and len(plan) <= 8:
+                plan = tuple(plan.tolist())  # short: a tuple iterates faster
+            if len(self._set_plans) < _MAX_PLANS:
+                self._set_plans[key] = plan
+        return plan
+
 
 def get_real(slave, vrs: list[int]) -> list[float]:
     """Fast ``Fmi2Slave.get_real`` for slaves declared through :class:`Ports`.
 
     pythonfmu's version type-checks and converts every value; the Ports getters
-    return floats already. Use as ``get_real = ports.get_real`` in the class body.
+    return floats already, and a read of block outputs (:meth:`Ports.output_block`)
+    is one list lookup per value. Use as ``get_real = get_real`` in the class body.
     """
-    getters = slave.ports.real_getters
+    ports = slave.ports
+    plan = ports.get_plan(vrs) if ports.block_values is not None else None
+    if plan is not None:
+        values = ports.block_values()
+        return [values[i] for i in plan]
+    getters = ports.real_getters
     try:
         return [getters[vr]() for vr in vrs]
     except KeyError as err:
@@ -183,8 +247,14 @@ def get_real(slave, vrs: list[int]) -> list[float]:
 
 
 def set_real(slave, vrs: list[int], values: list[float]) -> None:
-    """Fast ``Fmi2Slave.set_real`` for slaves declared through :class:`Ports`."""
-    setters = slave.ports.real_setters
+    """Fast ``Fmi2Slave.set_real`` for slaves declared through :class:`Ports`
+    (array inputs, :meth:`Ports.input_array`, in one store)."""
+    ports = slave.ports
+    plan = ports.set_plan(vrs) if ports.array_store is not None else None
+    if plan is not None:
+        ports.array_store(plan, values)
+        return
+    setters = ports.real_setters
     try:
         for vr, value in zip(vrs, values, strict=True):
             setters[vr](value)
@@ -253,36 +323,33 @@ def attitude_angle(fx: float, fy: float, x: float, y: float) -> float:
     return math.atan2(wx * y - wy * x, wx * x + wy * y)
 
 
-def bearing_output_values(film, x: float, y: float, vx: float, vy: float) -> dict[str, float]:
-    """Output name → value for a :class:`~cosim.physics.bearing.FilmState` at (x, y, vx, vy).
+#: the bearing outputs in :data:`BEARING_OUTPUTS` order.
+BEARING_OUTPUT_NAMES = tuple(name for name, _, _ in BEARING_OUTPUTS)
+#: position of each bearing output in the lists below
+BEARING_OUTPUT_INDEX = {name: i for i, name in enumerate(BEARING_OUTPUT_NAMES)}
+
+
+def bearing_output_values(film, x: float, y: float, vx: float, vy: float) -> list[float]:
+    """The bearing outputs (:data:`BEARING_OUTPUTS` order) of a
+    :class:`~cosim.physics.bearing.FilmState` at (x, y, vx, vy).
 
     Args:
         film: any object with the FilmState fields (N, N/m, N·s/m, -, m, Pa).
         x, y (m), vx, vy (m/s): the state it was evaluated at.
     """
-    out = {
-        "Fx": film.fx, "Fy": film.fy,
-        "Kxx": film.kxx, "Kxy": film.kxy, "Kyx": film.kyx, "Kyy": film.kyy,
-        "Cxx": film.cxx, "Cxy": film.cxy, "Cyx": film.cyx, "Cyy": film.cyy,
-        "eps": film.eps, "h_min": film.h_min, "p_max": film.p_max,
-        "x_eval": x, "y_eval": y, "vx_eval": vx, "vy_eval": vy,
-    }  # fmt: skip
-    out["attitude_angle"] = attitude_angle(film.fx, film.fy, x, y)
-    return {k: float(v) for k, v in out.items()}
+    f = film  # scalar FilmState fields are Python floats already
+    return [
+        f.fx, f.fy, f.kxx, f.kxy, f.kyx, f.kyy, f.cxx, f.cxy, f.cyx, f.cyy,
+        f.eps, attitude_angle(f.fx, f.fy, x, y), f.h_min, f.p_max, x, y, vx, vy,
+    ]  # fmt: skip
 
 
-def invalid_output_values(bearing, x: float, y: float, vx: float, vy: float) -> dict[str, float]:
+def invalid_output_values(bearing, x: float, y: float, vx: float, vy: float) -> list[float]:
     """Bearing outputs for a journal state outside the film model (ε ≥ 1): NaN
     forces and tangents, the true ε and h_min = C(1 − ε) (≤ 0), the inputs echoed."""
     eps = math.hypot(x, y) / bearing.clearance
-    out = dict.fromkeys(
-        ("Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy", "p_max",
-         "attitude_angle"),
-        math.nan,
-    )  # fmt: skip
-    out.update(eps=eps, h_min=bearing.clearance * (1.0 - eps))
-    out.update(x_eval=x, y_eval=y, vx_eval=vx, vy_eval=vy)
-    return out
+    nan = math.nan
+    return [nan] * 10 + [eps, nan, bearing.clearance * (1.0 - eps), nan, x, y, vx, vy]
 
 
 # --------------------------------------------------------------------------

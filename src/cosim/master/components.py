@@ -19,27 +19,37 @@ from cosim.physics.bearing import JournalBearing, film_force
 from cosim.physics.dynamics import BearingLinearisation, StructureStepper
 from cosim.physics.structure import N_BEARINGS, GearShaftModel
 
+#: the ten values of one bearing evaluation, in order (N, N/m, N·s/m)
+EVALUATION_FIELDS = ("Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy")
+
 
 class BearingComponent(Protocol):
-    def evaluate(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(F (2,), K (2, 2), C (2, 2)) at the motion u = (x, y, vx, vy)."""
+    name: str
+
+    def evaluate(self, u: np.ndarray) -> np.ndarray:
+        """The evaluation (10,) at the motion u = (x, y, vx, vy) (m, m/s): F (N),
+        K row-major (N/m), C row-major (N·s/m), as :data:`EVALUATION_FIELDS`.
+        May be a buffer that the next call overwrites."""
 
 
 class StructureComponent(Protocol):
+    name: str
+
     def get_state(self) -> object: ...
 
     def set_state(self, state: object) -> None: ...
 
-    def set_bearing_inputs(
-        self, force: np.ndarray, stiffness: np.ndarray, damping: np.ndarray, point: np.ndarray
-    ) -> None:
-        """Bearing forces (4, 2), tangents (4, 2, 2) (zeros: constant force) and
-        the motion they were evaluated at (4, 4)."""
+    def release_state(self, state: object) -> None: ...
+
+    def set_bearing_inputs(self, evaluations: np.ndarray, points: np.ndarray) -> None:
+        """Bearing evaluations (4, 10) as :meth:`BearingComponent.evaluate`
+        (zero tangents: force held constant over the step) and the motion
+        (4, 4) they were evaluated at."""
 
     def do_step(self, t: float, h: float) -> None: ...
 
     def interface_outputs(self) -> np.ndarray:
-        """Bearing-node motion (4, 4): x, y, vx, vy per bearing."""
+        """Bearing-node motion (4, 4): x, y, vx, vy per bearing (m, m/s)."""
 
     def monitors(self) -> tuple[float, float]:
         """(mesh force N, transmission error m) after the last step."""
@@ -48,20 +58,21 @@ class StructureComponent(Protocol):
 class PhysicsBearing:
     """A short bearing evaluated in-process (reference for the bearing FMU)."""
 
-    def __init__(self, bearing: JournalBearing, speed: float) -> None:
-        self.bearing, self.speed = bearing, speed
+    def __init__(self, bearing: JournalBearing, speed: float, name: str = "bearing") -> None:
+        self.bearing, self.speed, self.name = bearing, speed, name
 
     def evaluate(self, u):
-        s = film_force(self.bearing, u[0], u[1], u[2], u[3], self.speed)
-        return (
-            np.array([s.fx, s.fy]),
-            np.array([[s.kxx, s.kxy], [s.kyx, s.kyy]]),
-            np.array([[s.cxx, s.cxy], [s.cyx, s.cyy]]),
-        )
+        s = film_force(
+            self.bearing, float(u[0]), float(u[1]), float(u[2]), float(u[3]), self.speed,
+            peak_pressure=False,
+        )  # fmt: skip
+        return np.array([s.fx, s.fy, s.kxx, s.kxy, s.kyx, s.kyy, s.cxx, s.cxy, s.cyx, s.cyy])
 
 
 class PhysicsStructure:
     """The structure stepped in-process (reference for the structure FMU)."""
+
+    name = "structure"
 
     def __init__(self, model: GearShaftModel) -> None:
         self.model = model
@@ -78,10 +89,12 @@ class PhysicsStructure:
     def release_state(self, state):
         """Nothing to free in-process."""
 
-    def set_bearing_inputs(self, force, stiffness, damping, point):
+    def set_bearing_inputs(self, evaluations, points):
+        e = np.array(evaluations, dtype=float)
         self.inputs = BearingLinearisation(
-            force.copy(), stiffness.copy(), damping.copy(), point[:, :2].copy(), point[:, 2:].copy()
-        )
+            e[:, :2], e[:, 2:6].reshape(N_BEARINGS, 2, 2), e[:, 6:].reshape(N_BEARINGS, 2, 2),
+            points[:, :2].copy(), points[:, 2:].copy(),
+        )  # fmt: skip
 
     def do_step(self, t, h):
         self.stepper.step(self.inputs, dt=h)
@@ -98,4 +111,7 @@ class PhysicsStructure:
 def physics_bearings(model: GearShaftModel) -> list[PhysicsBearing]:
     """The four bearings of a model as in-process components."""
     p = model.params
-    return [PhysicsBearing(p.bearings[b], p.bearing_speed(b)) for b in range(N_BEARINGS)]
+    return [
+        PhysicsBearing(p.bearings[b], p.bearing_speed(b), f"bearing{b + 1}")
+        for b in range(N_BEARINGS)
+    ]

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import math
+from collections import deque
+
 import numpy as np
+
+from cosim.physics._jit import njit
 
 
 class ScaledCriterion:
@@ -24,6 +29,87 @@ class ScaledCriterion:
 
     def converged(self, change: np.ndarray) -> bool:
         return self.measure(change) <= self.tolerance
+
+
+@njit
+def _residual_displacement(evals, u, u_out, evals_out, clearances, h) -> float:
+    """max_b |F_b(u_out) − F_lin,b(u_out)| / (‖K_b + (2/h) C_b‖_F · C_b) (compiled).
+
+    F_lin = F − K Δq − C Δv is the linearised force the structure used, from
+    the evaluations (4, 10) at u (4, 4); evals_out are those at u_out.
+    """
+    worst = 0.0
+    for b in range(evals.shape[0]):
+        dx, dy = u_out[b, 0] - u[b, 0], u_out[b, 1] - u[b, 1]
+        dvx, dvy = u_out[b, 2] - u[b, 2], u_out[b, 3] - u[b, 3]
+        e = evals[b]
+        lin_x = e[0] - (e[2] * dx + e[3] * dy) - (e[6] * dvx + e[7] * dvy)
+        lin_y = e[1] - (e[4] * dx + e[5] * dy) - (e[8] * dvx + e[9] * dvy)
+        g = 2.0 / h
+        dyn = math.sqrt(
+            (e[2] + g * e[6]) ** 2 + (e[3] + g * e[7]) ** 2
+            + (e[4] + g * e[8]) ** 2 + (e[5] + g * e[9]) ** 2
+        )  # fmt: skip
+        r = math.hypot(evals_out[b, 0] - lin_x, evals_out[b, 1] - lin_y) / (dyn * clearances[b])
+        worst = max(worst, r)
+    return worst
+
+
+class ResidualCriterion:
+    """Newton's test: the bearing-force residual, read as a displacement.
+
+    After a structure step with the bearings linearised at u, the residual
+    F(u_out) − F_lin(u_out) is the force the structure did not see. Within
+    one Newmark step a force δF at a journal moves it by at most
+    δF / ‖K + (2/h) C‖ — the bearing's own dynamic stiffness; the shaft only
+    stiffens the node further — so the test is that displacement against
+    tolerance · C (and hence the velocity, v = 2Δq/h − v_n, against
+    tolerance · 2C/h, as :meth:`CoSimulation.criterion`).
+
+    Args:
+        clearances: radial clearance per bearing (m).
+        tolerance: relative tolerance (dimensionless).
+    """
+
+    def __init__(self, clearances: np.ndarray, tolerance: float = 1e-9) -> None:
+        self.clearances = np.ascontiguousarray(clearances, dtype=float)
+        self.tolerance = tolerance
+
+    def residual(self, evals, u, u_out, evals_out, h: float) -> float:
+        """The displacement the residual stands for, / C (dimensionless, max over bearings).
+
+        Args: evaluations (4, 10) at u and at u_out (4, 4), the step h (s).
+        """
+        return _residual_displacement(evals, u, u_out, evals_out, self.clearances, h)
+
+
+class QuadraticConvergence:
+    """Predicts Newton's next residual from r_k+1 ≈ M r_k² to skip a confirming evaluation.
+
+    Keeps the largest M seen over the last ``memory`` observations (only
+    residuals well above the tolerance, where the ratio is not just rounding).
+    ``next_below(r)`` says whether M r² is below ``safety`` · tolerance: the
+    structure step that applies the correction then converges without a
+    bearing evaluation to confirm it — as the monolithic Newton stops.
+
+    Args:
+        tolerance: the criterion's tolerance; safety: margin (< 1).
+        memory: observations kept.
+    """
+
+    def __init__(self, tolerance: float, safety: float = 0.1, memory: int = 32) -> None:
+        self.tolerance, self.safety = tolerance, safety
+        self._ratios: deque[float] = deque(maxlen=memory)
+        self._minimum = max(4, memory // 4)  # observations before predicting
+
+    def observe(self, residual: float, next_residual: float) -> None:
+        if residual > 10.0 * self.tolerance:
+            self._ratios.append(next_residual / residual**2)
+
+    def next_below(self, residual: float) -> bool:
+        if len(self._ratios) < self._minimum or residual > 1e3 * self.tolerance:
+            return False
+        return max(self._ratios) * residual**2 <= self.safety * self.tolerance
 
 
 class Predictor:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import math
 import os
 import shutil
 import sys
@@ -16,21 +17,19 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
 from cosim.errors import ComponentFailure, CosimError, InputError
 from cosim.io.archive import safe_extract
 from cosim.io.ssp import read_fmu_description
+from cosim.master.components import EVALUATION_FIELDS
 
 N_BEARINGS = 4
 
 
-class NonFiniteOutput(CosimError):
-    """A component answered NaN or Inf (e.g. a bearing outside its model's range)."""
-
-
 BEARING_INPUTS = ("x", "y", "vx", "vy")
-BEARING_OUTPUTS = ("Fx", "Fy", "Kxx", "Kxy", "Kyx", "Kyy", "Cxx", "Cxy", "Cyx", "Cyy")
+BEARING_OUTPUTS = EVALUATION_FIELDS
 STRUCTURE_BEARING_INPUTS = (*BEARING_OUTPUTS, "x_eval", "y_eval", "vx_eval", "vy_eval")
 STRUCTURE_BEARING_OUTPUTS = ("x", "y", "vx", "vy")
 
@@ -106,20 +105,27 @@ class FMUInstance:
         self._call("exitInitializationMode")
 
     def _call(self, method: str, *args, **kwargs):
-        if self.dead:
-            raise ComponentFailure(
-                f"FMU {self.name} ({self.path.name}) failed earlier and may not be called again"
-            )
+        self._check_alive()
         self.calls += 1
         try:
             return getattr(self.fmu, method)(*args, **kwargs)
         except Exception as err:  # fmpy raises FMICallException and friends
-            status = getattr(err, "status", None)
-            message = f"FMU {self.name} ({self.path.name}): {method} failed: {err}"
-            if status is None or status >= 3:  # fmi2Fatal (or no status at all)
-                self.dead = True
-                raise ComponentFailure(message) from err
-            raise CosimError(message) from err
+            raise self._failure(method, err) from err
+
+    def _check_alive(self) -> None:
+        if self.dead:
+            raise ComponentFailure(
+                f"FMU {self.name} ({self.path.name}) failed earlier and may not be called again"
+            )
+
+    def _failure(self, method: str, err: Exception) -> CosimError:
+        """The error for a failed FMI call; a fatal one marks the instance dead."""
+        status = getattr(err, "status", None)
+        message = f"FMU {self.name} ({self.path.name}): {method} failed: {err}"
+        if status is None or status >= 3:  # fmi2Fatal (or no status at all)
+            self.dead = True
+            return ComponentFailure(message)
+        return CosimError(message)
 
     def variable(self, name: str):
         try:
@@ -161,11 +167,24 @@ class FMUInstance:
         """Set the Real values of ``refs`` (one fmi2SetReal call)."""
         self.real_setter(refs)(values)
 
-    def real_getter(self, refs: list[int]):
-        """A function returning the Real values of ``refs`` as a new array.
+    def _raw(self, name: str):
+        """The FMU's C function ``name`` as loaded by fmpy, without fmpy's Python
+        wrapper (logging hook, argument conversion: about 0.6 µs a call),
+        and the instance pointer to pass it. The caller checks the status."""
+        return self.fmu.dll[name], ctypes.c_void_p(self.fmu.component)
+
+    def _status(self, method: str, status: int) -> None:
+        """Raise for an FMI status above fmi2Warning (fmpy's rule)."""
+        if status > 1:
+            raise self._failure(method, FMICallException(function=method, status=status))
+
+    def real_getter(self, refs: list[int], copy: bool = True):
+        """A function returning the Real values of ``refs`` (one fmi2GetReal call).
 
         The value-reference and value buffers are built once (fmpy's getReal
-        builds them per call, which cost more than the bearing physics).
+        builds them per call, which cost more than the bearing physics). With
+        ``copy=False`` the function returns its own buffer, which the next
+        call overwrites.
         """
         key = ("get", tuple(refs))
         if key not in self._accessors:
@@ -173,29 +192,50 @@ class FMUInstance:
             vr = (fmi2ValueReference * n)(*refs)
             out = np.zeros(n)
             ptr = out.ctypes.data_as(ctypes.POINTER(fmi2Real))
+            size = ctypes.c_size_t(n)
+            call, component = self._raw("fmi2GetReal")
 
             def get() -> np.ndarray:
-                self._call("fmi2GetReal", self.fmu.component, vr, n, ptr)
-                return out.copy()
+                if self.dead:
+                    self._check_alive()
+                self.calls += 1
+                status = call(component, vr, size, ptr)
+                if status:
+                    self._status("fmi2GetReal", status)
+                return out
 
             self._accessors[key] = get
-        return self._accessors[key]
+        get = self._accessors[key]
+        return (lambda: get().copy()) if copy else get
 
-    def real_setter(self, refs: list[int]):
-        """A function setting the Real values of ``refs`` from a sequence of floats."""
-        key = ("set", tuple(refs))
-        if key not in self._accessors:
-            n = len(refs)
-            vr = (fmi2ValueReference * n)(*refs)
-            buf = np.zeros(n)
-            ptr = buf.ctypes.data_as(ctypes.POINTER(fmi2Real))
+    def real_setter(self, refs: list[int], buffer: np.ndarray | None = None):
+        """A function setting the Real values of ``refs`` (one fmi2SetReal call).
 
-            def set_(values) -> None:
+        Called with a sequence of floats, it copies them into its buffer
+        first. ``buffer``: a float64 array of len(refs) values to send
+        instead (the caller fills it; the function is then called without
+        arguments).
+        """
+        n = len(refs)
+        vr = (fmi2ValueReference * n)(*refs)
+        buf = np.zeros(n) if buffer is None else buffer
+        if buf.dtype != np.float64 or buf.size != n or not buf.flags.c_contiguous:
+            raise ValueError(f"buffer must be {n} contiguous float64 values")
+        ptr = buf.ctypes.data_as(ctypes.POINTER(fmi2Real))
+        size = ctypes.c_size_t(n)
+        call, component = self._raw("fmi2SetReal")
+
+        def set_(values=None) -> None:
+            if values is not None:
                 buf[:] = values
-                self._call("fmi2SetReal", self.fmu.component, vr, n, ptr)
+            if self.dead:
+                self._check_alive()
+            self.calls += 1
+            status = call(component, vr, size, ptr)
+            if status:
+                self._status("fmi2SetReal", status)
 
-            self._accessors[key] = set_
-        return self._accessors[key]
+        return set_
 
     def close(self) -> None:
         """Terminate and free the instance (the shared extraction stays).
@@ -208,73 +248,82 @@ class FMUInstance:
 
 class FMUBearing:
     """A bearing FMU (ShortJournalBearing, LinearJournalBearing or a user's own
-    with the same ports) as a master component."""
+    with the same ports) as a master component: one fmi2SetReal of the four
+    inputs and one fmi2GetReal of the ten force and tangent outputs per
+    evaluation."""
 
     def __init__(self, instance: FMUInstance) -> None:
         self.instance = instance
-        self._set_in = instance.real_setter(instance.refs(BEARING_INPUTS))
-        self._get_out = instance.real_getter(instance.refs(BEARING_OUTPUTS))
+        self.name = instance.name
+        self.evaluate_at = instance.real_setter(instance.refs(BEARING_INPUTS))
+        self.evaluation = instance.real_getter(instance.refs(BEARING_OUTPUTS), copy=False)
 
-    def evaluate(self, u):
-        self._set_in(u)
-        out = self._get_out()
-        if not np.all(np.isfinite(out)):
-            bad = [n for n, v in zip(BEARING_OUTPUTS, out, strict=True) if not np.isfinite(v)]
-            raise NonFiniteOutput(
-                f"FMU {self.instance.name} returned non-finite {', '.join(bad)} at "
-                f"(x, y, vx, vy) = {tuple(float(v) for v in u)}"
-            )
-        return out[:2], out[2:6].reshape(2, 2), out[6:10].reshape(2, 2)
+    def evaluate(self, u) -> np.ndarray:
+        """The ten outputs (F, K, C; see :data:`BEARING_OUTPUTS`) at u = (x, y, vx, vy).
+
+        Returns the component's buffer: the next evaluation overwrites it."""
+        self.evaluate_at(u)
+        return self.evaluation()
 
 
 class FMUStructure:
-    """The GearShaftStructure FMU (or one with its ports) as a master component."""
+    """The GearShaftStructure FMU (or one with its ports) as a master component.
+
+    The 56 bearing inputs go in one fmi2SetReal, the 16 journal outputs and
+    the two monitors come back in one fmi2GetReal, read once per step.
+    """
 
     def __init__(self, instance: FMUInstance) -> None:
         self.instance = instance
-        self._set_in = instance.real_setter(
+        self.name = instance.name
+        self._inputs = np.zeros((N_BEARINGS, len(STRUCTURE_BEARING_INPUTS)))
+        self._send = instance.real_setter(
             instance.refs(
                 [f"b{b + 1}_{f}" for b in range(N_BEARINGS) for f in STRUCTURE_BEARING_INPUTS]
-            )
+            ),
+            buffer=self._inputs.reshape(-1),
         )
-        self._get_out = instance.real_getter(
-            instance.refs(
-                [f"b{b + 1}_{f}" for b in range(N_BEARINGS) for f in STRUCTURE_BEARING_OUTPUTS]
-            )
+        names = [f"b{b + 1}_{f}" for b in range(N_BEARINGS) for f in STRUCTURE_BEARING_OUTPUTS]
+        self._receive = instance.real_getter(
+            instance.refs([*names, "mesh_force", "transmission_error"]), copy=False
         )
-        self._get_monitors = instance.real_getter(
-            instance.refs(["mesh_force", "transmission_error"])
-        )
+        self._outputs: np.ndarray | None = None  # read since the last step / restore
 
     def get_state(self):
         return self.instance._call("getFMUstate")
 
     def set_state(self, state) -> None:
+        self._outputs = None
         self.instance._call("setFMUstate", state)
 
     def release_state(self, state) -> None:
         self.instance._call("freeFMUstate", state)
 
-    def set_bearing_inputs(self, force, stiffness, damping, point) -> None:
-        values = np.hstack(
-            [force, stiffness.reshape(N_BEARINGS, 4), damping.reshape(N_BEARINGS, 4), point]
-        )
-        self._set_in(values.ravel())
+    def set_bearing_inputs(self, evaluations: np.ndarray, points: np.ndarray) -> None:
+        self._inputs[:, :10] = evaluations
+        self._inputs[:, 10:] = points
+        self._send()
 
     def do_step(self, t: float, h: float) -> None:
+        self._outputs = None
         ok = self.instance._call("doStep", currentCommunicationPoint=t, communicationStepSize=h)
         if ok not in (None, 0):  # fmpy returns the status (0 = fmi2OK) or raises
             raise CosimError(f"FMU {self.instance.name}: doStep at t = {t:.6g} s returned {ok}")
 
+    def _read(self) -> np.ndarray:
+        if self._outputs is None:
+            out = self._receive()
+            if not math.isfinite(out @ out):  # NaN / Inf propagate; m, m/s, N do not overflow
+                raise CosimError(f"FMU {self.instance.name} returned non-finite journal motion")
+            self._outputs = out
+        return self._outputs
+
     def interface_outputs(self) -> np.ndarray:
-        out = self._get_out().reshape(N_BEARINGS, 4)
-        if not np.all(np.isfinite(out)):
-            raise CosimError(f"FMU {self.instance.name} returned non-finite journal motion")
-        return out
+        return self._read()[: 4 * N_BEARINGS].reshape(N_BEARINGS, 4).copy()
 
     def monitors(self) -> tuple[float, float]:
-        mesh_force, te = self._get_monitors()
-        return float(mesh_force), float(te)
+        out = self._read()
+        return float(out[-2]), float(out[-1])
 
     def static_bearing_forces(self) -> np.ndarray:
         """The bearing-force inputs at their start (static) values, (4, 2) N."""

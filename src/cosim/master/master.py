@@ -7,25 +7,64 @@ its answer — until the interface converges; accept, or restore, halve the
 step and retry; fail with a clear message after ``max_halvings``.
 
 Convergence: with tangents (Newton) on the residual — the bearing forces at
-the structure's answer against the linearised forces it used, scaled by the
-bearing stiffness times the clearance — so a converged step usually costs one
-structure step and two bearing evaluations; without tangents on the change
-of the interface motion, scaled by C and C·|ω|.
+the structure's answer against the linearised forces it used, read as the
+displacement it stands for (:class:`~cosim.master.convergence.ResidualCriterion`);
+once Newton is in its quadratic regime the step that applies the last
+correction is accepted without a confirming evaluation
+(:class:`~cosim.master.convergence.QuadraticConvergence`). A step then
+usually costs two structure steps and two rounds of bearing evaluations.
+Without tangents (Aitken, IQN-ILS) on the change of the interface motion,
+scaled by C and C·max(|ω|, 2/h).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from cosim.errors import ComponentFailure, ConvergenceError, CosimError
-from cosim.master.components import BearingComponent, StructureComponent
-from cosim.master.convergence import Predictor, ScaledCriterion
+from cosim.errors import (
+    BearingContactError,
+    ComponentFailure,
+    ConvergenceError,
+    CosimError,
+    NonFiniteOutput,
+)
+from cosim.master.components import EVALUATION_FIELDS, BearingComponent, StructureComponent
+from cosim.master.convergence import (
+    Predictor,
+    QuadraticConvergence,
+    ResidualCriterion,
+    ScaledCriterion,
+)
 from cosim.master.coupling import Coupling
+from cosim.physics._jit import njit
 
 N_BEARINGS = 4
+MAX_CUTS = 30  # halvings of an update that leaves a bearing's model
+
+
+@njit
+def _linearised_forces(evals, u, u_out):
+    """F − K Δq − C Δv per bearing (4, 2): the linearisation at u evaluated at u_out."""
+    f = np.empty((evals.shape[0], 2))
+    for b in range(evals.shape[0]):
+        d = u_out[b] - u[b]
+        e = evals[b]
+        f[b, 0] = e[0] - (e[2] * d[0] + e[3] * d[1]) - (e[6] * d[2] + e[7] * d[3])
+        f[b, 1] = e[1] - (e[4] * d[0] + e[5] * d[1]) - (e[8] * d[2] + e[9] * d[3])
+    return f
+
+
+@njit
+def _all_finite(a) -> bool:
+    """True when every value of the 2-D array a is finite (compiled: no temporaries)."""
+    for v in a.ravel():
+        if not math.isfinite(v):
+            return False
+    return True
 
 
 @dataclass
@@ -36,6 +75,7 @@ class MasterStatistics:
     iterations: int = 0
     iterations_max: int = 0
     rejected_steps: int = 0
+    quadratic_accepts: int = 0
     bearing_calls: int = 0
     structure_calls: int = 0
     time_bearings: float = 0.0
@@ -50,6 +90,7 @@ class MasterStatistics:
             "coupling_iterations_mean": self.iterations / steps,
             "coupling_iterations_max": self.iterations_max,
             "rejected_steps": self.rejected_steps,
+            "quadratic_accepts_per_step": self.quadratic_accepts / steps,
             "fmu_calls_per_step": (self.bearing_calls + self.structure_calls) / steps,
             "bearing_evaluations_per_step": self.bearing_calls / steps,
             "structure_steps_per_step": self.structure_calls / steps,
@@ -92,6 +133,9 @@ class CoSimulation:
         self.max_iterations = max_iterations or coupling.max_iterations
         self.max_halvings = max_halvings
         self.predictor = predictor or Predictor(order=coupling.predictor_order)
+        self.residual = ResidualCriterion(self.clearances, tolerance)
+        self.quadratic = QuadraticConvergence(tolerance)
+        self._criteria: dict[float, ScaledCriterion] = {}
         self.stats = MasterStatistics()
         self.last_forces = np.zeros((N_BEARINGS, 2))
         self.last_iterations = 0
@@ -99,58 +143,67 @@ class CoSimulation:
 
     # -- one evaluation of every bearing --------------------------------------
 
-    def _evaluate(self, u: np.ndarray):
+    def _evaluate(self, u: np.ndarray) -> np.ndarray:
+        """Every bearing at its row of u (4, 4): the evaluations (4, 10)."""
         t0 = time.perf_counter()
-        force = np.empty((N_BEARINGS, 2))
-        stiff = np.empty((N_BEARINGS, 2, 2))
-        damp = np.empty((N_BEARINGS, 2, 2))
+        evals = np.empty((N_BEARINGS, len(EVALUATION_FIELDS)))
         for b, comp in enumerate(self.bearings):
-            force[b], stiff[b], damp[b] = comp.evaluate(u[b])
+            evals[b] = comp.evaluate(u[b])
         self.stats.bearing_calls += N_BEARINGS
         self.stats.time_bearings += time.perf_counter() - t0
-        return force, stiff, damp
+        if not _all_finite(evals):
+            self._non_finite(evals, u)
+        return evals
 
-    def _structure_step(self, saved, t, h, evals, u):
-        force, stiff, damp = evals
+    def _non_finite(self, evals: np.ndarray, u: np.ndarray):
+        b = int(np.flatnonzero(~np.isfinite(evals).all(axis=1))[0])
+        bad = [n for n, v in zip(EVALUATION_FIELDS, evals[b], strict=True) if not np.isfinite(v)]
+        raise NonFiniteOutput(
+            f"bearing {b + 1} ({self.bearings[b].name}) returned non-finite "
+            f"{', '.join(bad)} at (x, y, vx, vy) = {tuple(float(v) for v in u[b])}"
+        )
+
+    def _structure_step(self, saved, t, h, evals, u, restore: bool) -> np.ndarray:
         if not self.coupling.uses_tangents:
-            stiff, damp = np.zeros_like(stiff), np.zeros_like(damp)
+            evals = evals.copy()
+            evals[:, 2:] = 0.0  # force held constant over the step
         t0 = time.perf_counter()
-        self.structure.set_state(saved)
-        self.structure.set_bearing_inputs(force, stiff, damp, u)
+        if restore:  # (the first try of a step starts where get_state left it)
+            self.structure.set_state(saved)
+        self.structure.set_bearing_inputs(evals, u)
         self.structure.do_step(t, h)
         out = self.structure.interface_outputs()
         self.stats.structure_calls += 1
         self.stats.time_structure += time.perf_counter() - t0
         return out
 
-    def _residual(self, evals, u, u_out, evals_out) -> float:
-        """Force residual at u_out, as a fraction of (bearing stiffness × clearance)."""
-        force, stiff, damp = evals
-        dq, dv = u_out[:, :2] - u[:, :2], u_out[:, 2:] - u[:, 2:]
-        linear = force - np.einsum("bij,bj->bi", stiff, dq) - np.einsum("bij,bj->bi", damp, dv)
-        scale = np.linalg.norm(stiff, axis=(1, 2)) * self.clearances
-        return float(np.max(np.linalg.norm(evals_out[0] - linear, axis=1) / scale))
-
     def criterion(self, h: float) -> ScaledCriterion:
         """Positions scaled by C; velocities by C·max(|ω|, 2/h): in a Newmark
         step v follows q through v = 2Δq/h − v_n, so a position change of
         tolerance·C moves v by tolerance·2C/h — a stricter velocity test would
         ask for more than the structure's own precision."""
-        vel = self.clearances * np.maximum(self.speeds, 2.0 / h)
-        scales = np.column_stack([self.clearances, self.clearances, vel, vel]).ravel()
-        return ScaledCriterion(scales, self.tolerance)
+        if h not in self._criteria:
+            vel = self.clearances * np.maximum(self.speeds, 2.0 / h)
+            scales = np.column_stack([self.clearances, self.clearances, vel, vel]).ravel()
+            self._criteria[h] = ScaledCriterion(scales, self.tolerance)
+        return self._criteria[h]
 
-    def _inside_clearance(self, u: np.ndarray, u_next: np.ndarray) -> np.ndarray:
-        """Shorten the update u → u_next until every journal stays inside its
-        clearance (ε < 0.999): an accelerated iterate may overshoot the wall
-        where the film model is undefined."""
-        for _ in range(30):
-            eps = np.hypot(u_next[:, 0], u_next[:, 1]) / self.clearances
-            if np.all(eps < 0.999):
-                return u_next
-            self._clipped.update(int(b) + 1 for b in np.flatnonzero(eps >= 0.999))
-            u_next = u + 0.5 * (u_next - u)
-        return u_next
+    def _evaluate_toward(self, u: np.ndarray, u_next: np.ndarray):
+        """Evaluate the bearings at u_next; where one cannot (outside its model:
+        NaN, or a journal at the wall) shorten the update u → u_next and retry.
+
+        An accelerated or Newton iterate may overshoot the wall where a film
+        model is undefined; a linear bearing has no wall and is never cut.
+        Returns (the point evaluated, its evaluations).
+        """
+        for _ in range(MAX_CUTS):
+            try:
+                return u_next, self._evaluate(u_next)
+            except (NonFiniteOutput, BearingContactError):
+                eps = np.hypot(u_next[:, 0], u_next[:, 1]) / self.clearances
+                self._clipped.add(int(np.argmax(eps)) + 1)
+                u_next = u + 0.5 * (u_next - u)
+        return u_next, self._evaluate(u_next)
 
     # -- one step -------------------------------------------------------------
 
@@ -169,52 +222,72 @@ class CoSimulation:
                 release(saved)
 
     def _iterate(self, saved, t: float, h: float) -> int:
-        criterion = self.criterion(h)
         self._clipped: set[int] = set()
         u = self.predictor.predict(h).reshape(N_BEARINGS, 4)
         self.coupling.start_step()
         evals = self._evaluate(u)
+        if not self.coupling.iterative:
+            self._structure_step(saved, t, h, evals, u, restore=False)
+            self.last_forces = evals[:, :2].copy()
+            return 1
+        if self.coupling.uses_tangents:
+            return self._newton(saved, t, h, u, evals)
+        return self._fixed_point(saved, t, h, u, evals)
+
+    def _newton(self, saved, t: float, h: float, u: np.ndarray, evals: np.ndarray) -> int:
+        """Interface-Jacobian Newton: the structure, given the bearings'
+        tangents, answers with the Newton update; the bearings evaluated
+        there give the residual (and the next linearisation)."""
+        previous = None  # residual of the iterate the structure was linearised at
         for iteration in range(1, self.max_iterations + 1):
-            u_out = self._structure_step(saved, t, h, evals, u)
-            if not self.coupling.iterative:
-                self.last_forces = evals[0]
+            u_out = self._structure_step(saved, t, h, evals, u, restore=iteration > 1)
+            if previous is not None and self.quadratic.next_below(previous):
+                # Quadratic regime: this step applied a correction whose own
+                # residual is predicted far below tolerance. Accept; the film
+                # forces are the linearisation at u_out (exact to that residual).
+                self.last_forces = _linearised_forces(evals, u, u_out)
+                self.stats.quadratic_accepts += 1
                 return iteration
-            if self.coupling.uses_tangents:
-                u_out = self._inside_clearance(u, u_out)
-                evals_out = self._evaluate(u_out)
-                measure = self._residual(evals, u, u_out, evals_out) / self.tolerance
-            else:
-                evals_out = None
-                measure = criterion.measure((u_out - u).ravel()) / self.tolerance
-            if measure <= 1.0:
-                # The film forces at the accepted motion where known (Newton),
-                # else those the structure was given.
-                self.last_forces = evals[0] if evals_out is None else evals_out[0]
+            u_next, evals_next = self._evaluate_toward(u, u_out)
+            measure = self.residual.residual(evals, u, u_next, evals_next, h)
+            if previous is not None:
+                self.quadratic.observe(previous, measure)
+            if measure <= self.tolerance and u_next is u_out:
+                self.last_forces = evals_next[:, :2].copy()
                 return iteration
-            if self.coupling.uses_tangents:  # Newton: the answer is the update
-                u_next = u_out
-            else:
-                # Scaled by the criterion (positions / C, velocities / (2C/h)):
-                # unscaled, velocities would dominate Aitken's and IQN-ILS's
-                # inner products.
-                scale = criterion.scales
-                proposal = self.coupling.update(u.ravel() / scale, u_out.ravel() / scale)
-                u_next = (proposal * scale).reshape(N_BEARINGS, 4)
-            u_next = self._inside_clearance(u, u_next)
-            reuse = evals_out is not None and np.array_equal(u_next, u_out)
-            evals = evals_out if reuse else self._evaluate(u_next)
-            u = u_next
+            previous = measure if u_next is u_out else None
+            u, evals = u_next, evals_next
+        self._not_converged(saved, t, h, measure)
+
+    def _fixed_point(self, saved, t: float, h: float, u: np.ndarray, evals: np.ndarray) -> int:
+        """Aitken / IQN-ILS: constant forces per structure step; the coupling
+        proposes the next iterate from the change of the interface motion."""
+        criterion = self.criterion(h)
+        scale = criterion.scales
+        for iteration in range(1, self.max_iterations + 1):
+            u_out = self._structure_step(saved, t, h, evals, u, restore=iteration > 1)
+            measure = criterion.measure((u_out - u).ravel())
+            if measure <= self.tolerance:
+                self.last_forces = evals[:, :2].copy()  # those the structure was given
+                return iteration
+            # Scaled by the criterion (positions / C, velocities / (2C/h)):
+            # unscaled, velocities would dominate Aitken's and IQN-ILS's inner products.
+            proposal = self.coupling.update(u.ravel() / scale, u_out.ravel() / scale)
+            u, evals = self._evaluate_toward(u, (proposal * scale).reshape(N_BEARINGS, 4))
+        self._not_converged(saved, t, h, measure)
+
+    def _not_converged(self, saved, t: float, h: float, measure: float):
         self.structure.set_state(saved)
         wall = (
-            f"; the structure pushed bearing(s) {sorted(self._clipped)} against the "
-            "clearance (eps -> 1)"
+            f"; iterates left the model of bearing(s) {sorted(self._clipped)} "
+            "(for a film: the journal at the wall, eps -> 1)"
             if self._clipped
             else ""
         )
         raise ConvergenceError(
             f"the {self.coupling.name} coupling did not converge in {self.max_iterations} "
-            f"iterations at t = {t:.6g} s, step {h:.3g} s (last residual {measure:.3g} x "
-            f"tolerance){wall}"
+            f"iterations at t = {t:.6g} s, step {h:.3g} s (last residual "
+            f"{measure / self.tolerance:.3g} x tolerance){wall}"
         )
 
     def advance(self, t: float, h: float, depth: int = 0) -> int:

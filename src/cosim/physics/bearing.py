@@ -495,8 +495,13 @@ def _peak_pressure(eps, r, ct1, st1, c1, s1, dnu):
     return best
 
 
+_SCALAR_TYPES = (float, int, np.float64)  # exact types (bool excluded)
+
+
 def _is_scalar(v: object) -> bool:
-    return isinstance(v, (float, int)) and not isinstance(v, bool)
+    return type(v) in _SCALAR_TYPES or (
+        isinstance(v, (float, int, np.floating, np.integer)) and not isinstance(v, (bool, np.bool_))
+    )
 
 
 def film_force(
@@ -530,7 +535,11 @@ def film_force(
         BearingContactError: eps = |q|/C >= 1 (the journal touches the wall).
         InputError: non-finite state.
     """
-    if _is_scalar(x) and _is_scalar(y) and _is_scalar(vx) and _is_scalar(vy) and _is_scalar(omega):
+    scalar = _SCALAR_TYPES
+    if (
+        type(x) in scalar and type(y) in scalar and type(vx) in scalar and type(vy) in scalar
+        and type(omega) in scalar
+    ) or all(_is_scalar(v) for v in (x, y, vx, vy, omega)):  # fmt: skip
         return _kernel(
             bearing.diameter * 0.5,
             bearing.length,

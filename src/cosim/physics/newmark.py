@@ -390,8 +390,15 @@ class CondensedNewmark:
         )  # fmt: skip
 
     def forcing_weights(self, t: float) -> np.ndarray:
-        """The forcing functions' values at t, (k,)."""
-        return np.array([fn(t) for fn in self._forcing_functions], dtype=float)
+        """The forcing functions' values at t, (k,) (kept for the last t: a
+        co-simulation master re-steps the same instant several times)."""
+        cached = getattr(self, "_weights_at", None)
+        if cached is not None and cached[0] == t:
+            return cached[1]
+        weights = np.array([fn(t) for fn in self._forcing_functions], dtype=float)
+        weights.flags.writeable = False
+        self._weights_at = (t, weights)
+        return weights
 
     def _diagonal_free(self, state: NewmarkState) -> tuple[np.ndarray, np.ndarray]:
         """(x_free, Uᵀ[x_free, x, v, a]) of a diagonal system (compiled kernel)."""
