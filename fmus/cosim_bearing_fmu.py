@@ -41,7 +41,12 @@ from cosim.fmi.ports import (  # noqa: E402
     state_from_bytes,
     state_to_bytes,
 )
-from cosim.physics.bearing import JournalBearing, film_force, static_equilibrium  # noqa: E402
+from cosim.physics.bearing import (  # noqa: E402
+    JournalBearing,
+    film_force,
+    film_values,
+    static_equilibrium,
+)
 
 release(__file__, _ADDED)
 
@@ -121,8 +126,11 @@ class ShortJournalBearing(Fmi2Slave):
     def _store_motion(self, indices, values) -> None:
         """x, y, vx, vy set together (the master's one setReal per evaluation)."""
         inputs = self._in
-        for i, value in zip(indices, values, strict=True):
-            inputs[_MOTION[i]] = float(value)
+        if indices == (0, 1, 2, 3):
+            inputs["x"], inputs["y"], inputs["vx"], inputs["vy"] = values
+        else:
+            for i, value in zip(indices, values, strict=True):
+                inputs[_MOTION[i]] = value
         self._out = self._p_max = None
 
     def _out_getter(self, name):
@@ -161,7 +169,7 @@ class ShortJournalBearing(Fmi2Slave):
     def _evaluate(self) -> list[float]:
         try:
             x, y, vx, vy, omega = self._state()
-            film = film_force(self._journal_bearing(), x, y, vx, vy, omega, peak_pressure=False)
+            film = film_values(self._journal_bearing(), x, y, vx, vy, omega)
         except BearingContactError as err:
             # Outside the film model's range: say so and answer NaN rather than
             # raise (pythonfmu turns an exception into fmi2Fatal, after which

@@ -76,6 +76,8 @@ class GearShaftStructure(Fmi2Slave):
         self._par = parameter_values(_PAPER)
         self._u = np.zeros((N_BEARINGS, len(BEARING_INPUT_FIELDS)))  # effective inputs
         self._set = np.zeros(self._u.shape, dtype=bool)  # set by the importer
+        self._all_set = np.ones(self._u.shape, dtype=bool)
+        self._all_set.flags.writeable = False
         self._model = None
         self._stepper = None
 
@@ -134,17 +136,18 @@ class GearShaftStructure(Fmi2Slave):
     def _in_setter(self, b, j):
         def setter(value):
             self._u[b, j] = value
-            self._set[b, j] = True
+            if self._set is not self._all_set:
+                self._set[b, j] = True
 
         return setter
 
     def _store_inputs(self, flat_indices, values) -> None:
         flat_indices = np.asarray(flat_indices)
-        if len(flat_indices) == self._u.size and self._set.all():
-            self._u.ravel()[flat_indices] = values  # every input in one go (the master)
-        else:
-            self._u.flat[flat_indices] = values
+        self._u.flat[flat_indices] = values
+        if len(flat_indices) < self._u.size:
             self._set.flat[flat_indices] = True
+        elif self._set is not self._all_set:  # every input (the master): all set now
+            self._set = self._all_set
 
     def _output_list(self) -> list[float]:
         """Journal motion per bearing, mesh force, TE, wheel motion (block order)."""
@@ -232,7 +235,7 @@ class GearShaftStructure(Fmi2Slave):
         return {
             "par": self._par,
             "u": self._u.copy(),
-            "set": self._set.copy(),
+            "set": self._set if self._set is self._all_set else self._set.copy(),
             "stepper": None if self._stepper is None else self._stepper.get_state(),
         }
 
@@ -241,7 +244,8 @@ class GearShaftStructure(Fmi2Slave):
             self._par = state["par"]
             self._model = self._stepper = None
             self._ensure_model()
-        self._u, self._set = state["u"].copy(), state["set"].copy()
+        self._u = state["u"].copy()
+        self._set = state["set"] if state["set"] is self._all_set else state["set"].copy()
         if state["stepper"] is None:
             self._stepper = None
         else:

@@ -7,6 +7,7 @@ import pytest
 from cosim.errors import InputError
 from cosim.master.components import PhysicsStructure, physics_bearings
 from cosim.master.convergence import (
+    PeriodicPredictor,
     Predictor,
     QuadraticConvergence,
     ResidualCriterion,
@@ -140,3 +141,36 @@ def test_quadratic_convergence_predicts_only_from_enough_well_resolved_observati
     for _ in range(8):
         quad.observe(1e-6, 1e-9)  # ... until it leaves the memory
     assert quad.next_below(3.0e-7)
+
+
+def test_periodic_predictor_is_exact_for_a_periodic_motion_with_linear_drift():
+    """u(k) = p(k) + a + b k, p of period T: r(k) = u(k) − u(k−T) = b T is constant,
+    so u(k+1−T) + 2 r(k) − r(k−1) is exact; the quadratic predictor is not."""
+    period = 32
+    rng = np.random.default_rng(5)
+    shape = rng.normal(size=(period, 16))  # any periodic motion, kinks included
+
+    def u(k):
+        return shape[k % period] + 0.3 + 0.01 * k
+
+    periodic, quadratic = PeriodicPredictor(period), Predictor(order=2)
+    for pred in (periodic, quadratic):
+        pred.reset(u(0))
+    for k in range(1, 3 * period):
+        for pred in (periodic, quadratic):
+            pred.accept(u(k), 1e-5)
+    n = 3 * period - 1
+    assert np.allclose(periodic.predict(1e-5), u(n + 1), rtol=0, atol=1e-12)
+    assert np.max(np.abs(quadratic.predict(1e-5) - u(n + 1))) > 0.1
+    # a step change restarts the history: the quadratic fallback
+    assert np.array_equal(periodic.predict(0.5e-5), u(n))
+
+
+def test_periodic_predictor_needs_a_period_and_two_steps_of_history():
+    pred = PeriodicPredictor(4)
+    pred.reset(np.zeros(2))
+    for k in range(1, 5):  # 5 values: one short of T + 2
+        pred.accept(np.full(2, float(k * k)), 1.0)
+    assert np.allclose(pred.predict(1.0), 25.0)  # quadratic extrapolation of k²
+    with pytest.raises(ValueError, match="period_steps"):
+        PeriodicPredictor(1)

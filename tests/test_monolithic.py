@@ -113,3 +113,31 @@ def test_newton_iterates_beyond_the_bearing_wall_are_damped_so_the_run_goes_on(t
     s = simulate(SystemParameters(speed=100.0, torque=300.0), tmp_path, periods=8)
     assert s["status"] == "ok"
     assert 0.95 < max(s["eps_max"]) < 1.0
+
+
+def test_run_summary_computed_in_blocks_equals_the_figures_of_the_whole_csv(tmp_path):
+    """The recorder digests its rows block by block (512 rows) as it writes them;
+    the summary must equal the same figures computed from the whole results.csv."""
+    from cosim.analysis.summary import RunRecorder
+
+    rng = np.random.default_rng(3)
+    steps, window = 1300, 700  # neither a multiple of the block size
+    clearances = np.array([150e-6, 150e-6, 110e-6, 110e-6])
+    recorder = RunRecorder(tmp_path, steps, window, clearances, static_mesh_force_max=1000.0)
+    for k in range(steps + 1):
+        q = rng.normal(scale=50e-6, size=(4, 2))
+        f = rng.normal(scale=2000.0, size=(4, 2))
+        recorder.record(k * 1e-5, q, 0.01 * q, f, 900.0 + rng.normal(scale=100), 1e-6, k % 3)
+    s = recorder.summary()
+    data = read_results(tmp_path / "results.csv")
+    x = np.stack([data[f"b{b}_x"] for b in range(1, 5)], axis=1)
+    y = np.stack([data[f"b{b}_y"] for b in range(1, 5)], axis=1)
+    norms = np.hypot(*(np.stack([data[f"b{b}_F{a}"] for b in range(1, 5)], axis=1) for a in "xy"))
+    last = norms[-window:]
+    assert s["steps"] == steps + 1
+    assert s["eps_max"] == pytest.approx((np.hypot(x, y) / clearances).max(axis=0), rel=1e-10)
+    assert s["bearing_force_p2p"] == pytest.approx(np.ptp(last, axis=0), rel=1e-10)
+    assert s["bearing_force_max"] == pytest.approx(last.max(axis=0), rel=1e-10)
+    late = data["mesh_force"][steps // 2 :]  # rows numbered above steps // 2 (1-based)
+    assert s["dynamic_factor"] == pytest.approx(late.max() / 1000.0, rel=1e-10)
+    assert s["coupling_iterations_max"] == 2

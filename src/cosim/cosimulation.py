@@ -16,6 +16,7 @@ import numpy as np
 
 from cosim.analysis.summary import RunRecorder
 from cosim.errors import CosimError, InputError
+from cosim.master.convergence import PeriodicPredictor
 from cosim.master.coupling import make_coupling
 from cosim.master.fmu_components import (
     BEARING_INPUTS,
@@ -236,7 +237,10 @@ def _run(run: CoSimRun, spec, roles: Roles, algo, out_dir, periods, tolerance) -
     z1 = int(get("teeth_pinion"))
     h = 2 * np.pi / (abs(run.speeds[0]) * z1) / steps_per_period
     steps = periods * steps_per_period
-    master = CoSimulation(structure, bearings, algo, run.clearances, run.speeds, tolerance)
+    predictor = PeriodicPredictor(steps_per_period) if algo.iterative else None
+    master = CoSimulation(
+        structure, bearings, algo, run.clearances, run.speeds, tolerance, predictor=predictor
+    )
     recorder = RunRecorder(
         out_dir, steps, steps_per_period * z1, run.clearances, get("static_mesh_force_max")
     )

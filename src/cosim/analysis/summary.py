@@ -44,13 +44,16 @@ class RunRecorder:
         static_mesh_force_max: float,
     ) -> None:
         self.out_dir = Path(out_dir)
-        self.writer = ResultsWriter(self.out_dir / "results.csv", result_columns())
+        self.writer = ResultsWriter(
+            self.out_dir / "results.csv", result_columns(), on_block=self._digest
+        )
         self.steps = steps
         self.window = max(1, min(steps, steps_per_revolution))
         self.clearances = np.asarray(clearances, dtype=float)
         self.static_mesh_force_max = float(static_mesh_force_max)
         self._ring = np.zeros((self.window, N_BEARINGS))
-        self._count = 0
+        self._count = 0  # steps recorded
+        self._digested = 0  # steps whose rows went through _digest
         self.eps_max = np.zeros(N_BEARINGS)
         self.mesh_force_max = 0.0
         self.iterations_sum = 0
@@ -69,22 +72,34 @@ class RunRecorder:
     ) -> None:
         """One accepted step: journal positions q (m), velocities (m/s) and
         film forces (N), each shape (4, 2); mesh force (N); TE (m)."""
-        row = np.empty(1 + 6 * N_BEARINGS + 2)
+        row = self.writer.next_row()
         row[0] = t
         block = row[1 : 1 + 6 * N_BEARINGS].reshape(N_BEARINGS, 6)  # x y vx vy Fx Fy
-        block[:, 0:2] = np.reshape(q, (N_BEARINGS, 2))
-        block[:, 2:4] = np.reshape(qdot, (N_BEARINGS, 2))
-        block[:, 4:6] = np.reshape(force, (N_BEARINGS, 2))
-        row[-2], row[-1] = mesh_force, transmission_error
-        self.writer.append(row)
-        self._ring[self._count % self.window] = np.hypot(block[:, 4], block[:, 5])
+        block[:, 0:2] = q
+        block[:, 2:4] = qdot
+        block[:, 4:6] = force
+        row[-2] = mesh_force
+        row[-1] = transmission_error
         self._count += 1
-        np.maximum(self.eps_max, np.hypot(block[:, 0], block[:, 1]) / self.clearances,
-                   out=self.eps_max)  # fmt: skip
-        if self._count > self.steps // 2:
-            self.mesh_force_max = max(self.mesh_force_max, float(mesh_force))
         self.iterations_sum += iterations
-        self.iterations_max = max(self.iterations_max, iterations)
+        if iterations > self.iterations_max:
+            self.iterations_max = iterations
+
+    def _digest(self, rows: np.ndarray) -> None:
+        """Summary figures of a block of written rows (called before it is written)."""
+        first = self._digested  # step index of rows[0]
+        self._digested += len(rows)
+        block = rows[:, 1 : 1 + 6 * N_BEARINGS].reshape(len(rows), N_BEARINGS, 6)
+        eps = np.hypot(block[:, :, 0], block[:, :, 1]) / self.clearances
+        np.maximum(self.eps_max, eps.max(axis=0), out=self.eps_max)
+        norms = np.hypot(block[:, :, 4], block[:, :, 5])[-self.window :]
+        index = first + len(rows) - len(norms) + np.arange(len(norms))
+        self._ring[index % self.window] = norms
+        # R from the second half of the run (after the start-up transient):
+        # the step numbered k (1-based) counts when k > steps // 2
+        late = np.arange(first + 1, first + len(rows) + 1) > self.steps // 2
+        if late.any():
+            self.mesh_force_max = max(self.mesh_force_max, float(rows[late, -2].max()))
 
     def record_outputs(self, out) -> None:
         """Record a :class:`cosim.physics.dynamics.StepOutputs`."""
@@ -99,7 +114,7 @@ class RunRecorder:
 
     def summary(self, status: str = "ok", **extra) -> dict:
         """The summary dict; also closes results.csv and writes summary.json atomically."""
-        self.writer.close()
+        self.writer.close()  # digests the last rows
         n = min(self._count, self.window)
         ring = self._ring[:n] if n else np.zeros((1, N_BEARINGS))
         data = {

@@ -330,17 +330,17 @@ BEARING_OUTPUT_INDEX = {name: i for i, name in enumerate(BEARING_OUTPUT_NAMES)}
 
 
 def bearing_output_values(film, x: float, y: float, vx: float, vy: float) -> list[float]:
-    """The bearing outputs (:data:`BEARING_OUTPUTS` order) of a
-    :class:`~cosim.physics.bearing.FilmState` at (x, y, vx, vy).
+    """The bearing outputs (:data:`BEARING_OUTPUTS` order) at (x, y, vx, vy).
 
     Args:
-        film: any object with the FilmState fields (N, N/m, N·s/m, -, m, Pa).
+        film: the FilmState fields in order (a FilmState, or the tuple of
+            :func:`cosim.physics.bearing.film_values`): N, N/m, N·s/m, -, m, Pa.
         x, y (m), vx, vy (m/s): the state it was evaluated at.
     """
-    f = film  # scalar FilmState fields are Python floats already
+    fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cyx, cyy, eps, h_min, p_max = film
     return [
-        f.fx, f.fy, f.kxx, f.kxy, f.kyx, f.kyy, f.cxx, f.cxy, f.cyx, f.cyy,
-        f.eps, attitude_angle(f.fx, f.fy, x, y), f.h_min, f.p_max, x, y, vx, vy,
+        fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cyx, cyy,
+        eps, attitude_angle(fx, fy, x, y), h_min, p_max, x, y, vx, vy,
     ]  # fmt: skip
 
 

@@ -26,36 +26,55 @@ def result_columns() -> list[str]:
 
 
 class ResultsWriter:
-    """Append rows of floats to a CSV file, flushing every ``flush_every`` rows.
+    """Append rows of floats to a CSV file, written in blocks of ``flush_every`` rows.
+
+    Rows go into a preallocated block (:meth:`next_row` hands out the next
+    row to fill; :meth:`append` copies one in). A full block is passed to
+    ``on_block`` (if given), written, flushed and fsync'ed, so a run that
+    fails later keeps every row written so far.
 
     Args:
         path: the CSV file (created or replaced when the writer opens).
         columns: header names.
         flush_every: rows kept in memory between writes.
+        on_block: called with each block of rows (n, len(columns)) before it is written.
     """
 
-    def __init__(self, path: Path, columns: list[str], flush_every: int = 512) -> None:
+    def __init__(
+        self, path: Path, columns: list[str], flush_every: int = 512, on_block=None
+    ) -> None:
         self.path = Path(path)
         self.columns = columns
         self.flush_every = flush_every
-        self._rows: list[np.ndarray] = []
+        self.on_block = on_block
+        self._block = np.zeros((flush_every, len(columns)))
+        self._n = 0
         self.rows_written = 0
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "w", encoding="ascii", newline="")  # noqa: SIM115
         self._file.write(",".join(columns) + "\n")
 
+    def next_row(self) -> np.ndarray:
+        """The next row (a view into the block) for the caller to fill."""
+        if self._n == self.flush_every:
+            self.flush()
+        row = self._block[self._n]
+        self._n += 1
+        return row
+
     def append(self, row: np.ndarray) -> None:
         """Queue one row (len(columns) floats)."""
-        self._rows.append(np.asarray(row, dtype=float))
-        if len(self._rows) >= self.flush_every:
-            self.flush()
+        self.next_row()[:] = row
 
     def flush(self) -> None:
         """Write the queued rows and flush them to disk."""
-        if self._rows:
-            np.savetxt(self._file, np.vstack(self._rows), delimiter=",", fmt="%.12g")
-            self.rows_written += len(self._rows)
-            self._rows.clear()
+        if self._n:
+            rows = self._block[: self._n]
+            if self.on_block is not None:
+                self.on_block(rows)
+            np.savetxt(self._file, rows, delimiter=",", fmt="%.12g")
+            self.rows_written += self._n
+            self._n = 0
         self._file.flush()
         os.fsync(self._file.fileno())
 

@@ -519,13 +519,16 @@ def _endpoint(
     comp = components[element]
     variables = {v.name: v for v in comp.model_description.modelVariables}
     wanted = "output" if role == "start" else "input"
-    valid = sorted(n for n, v in variables.items() if v.causality == wanted)
-    choices = _choices(valid, connector, label=f"valid {wanted}s")
+
+    def choices() -> str:  # only for a message: the close-match search is slow
+        valid = sorted(n for n, v in variables.items() if v.causality == wanted)
+        return _choices(valid, connector, label=f"valid {wanted}s")
+
     var = variables.get(connector)
     if var is None:
         raise InputError(
             f"{where}: {comp.fmu.name} (component {element!r}) has no variable "
-            f"{connector!r} ({choices})"
+            f"{connector!r} ({choices()})"
         )
     if connector not in declared[element]:
         raise InputError(
@@ -535,7 +538,7 @@ def _endpoint(
     if var.causality != wanted:
         raise InputError(
             f"{where}: {element}.{connector} has causality {var.causality!r}, but a "
-            f"connection runs from an output (start) to an input (end) ({choices})"
+            f"connection runs from an output (start) to an input (end) ({choices()})"
         )
     return var.type, var.unit
 

@@ -120,6 +120,8 @@ class Predictor:
     step change the history restarts).
     """
 
+    keep = 3  # accepted steps remembered
+
     def __init__(self, order: int = 2) -> None:
         self.order = order
         self._history: list[np.ndarray] = []
@@ -134,7 +136,8 @@ class Predictor:
             self._history = self._history[-1:]
         self._dt = dt
         self._history.append(u.copy())
-        self._history = self._history[-3:]
+        if len(self._history) > self.keep:
+            del self._history[0]
 
     def predict(self, dt: float) -> np.ndarray:
         h = self._history
@@ -143,3 +146,33 @@ class Predictor:
         if len(h) == 2 or self.order == 1:
             return 2 * h[-1] - h[-2]
         return 3 * h[-1] - 3 * h[-2] + h[-3]
+
+
+class PeriodicPredictor(Predictor):
+    """Extrapolation that knows the excitation period (T steps, the mesh period).
+
+    u(n+1) ≈ u(n+1−T) + 2 r(n) − r(n−1), with r(k) = u(k) − u(k−T): the
+    motion of one period earlier plus a linear extrapolation of how the
+    motion changes from period to period. Tooth-contact changes kink the
+    journal motion twice per mesh period, where a polynomial through the last
+    steps is worst; in a periodic regime this predictor carries them over
+    from the last period (paper case: 1.8 instead of 2.2 Newton iterations a
+    step). With less than T + 2 steps of history at the current step size it
+    is the quadratic :class:`Predictor`.
+
+    Args:
+        period_steps: the excitation period in steps (>= 2).
+    """
+
+    def __init__(self, period_steps: int) -> None:
+        super().__init__(order=2)
+        if period_steps < 2:
+            raise ValueError(f"period_steps = {period_steps} must be >= 2")
+        self.period = int(period_steps)
+        self.keep = self.period + 2
+
+    def predict(self, dt: float) -> np.ndarray:
+        h, t = self._history, self.period
+        if (self._dt is not None and dt != self._dt) or len(h) < t + 2:
+            return super().predict(dt)
+        return h[-t] + 2 * (h[-1] - h[-1 - t]) - (h[-2] - h[-2 - t])

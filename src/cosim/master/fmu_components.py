@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
+from fmpy.fmi2 import FMU2Slave, fmi2FMUstate, fmi2Real, fmi2ValueReference
 
 from cosim.errors import ComponentFailure, CosimError, InputError
 from cosim.io.archive import safe_extract
@@ -32,6 +32,12 @@ BEARING_INPUTS = ("x", "y", "vx", "vy")
 BEARING_OUTPUTS = EVALUATION_FIELDS
 STRUCTURE_BEARING_INPUTS = (*BEARING_OUTPUTS, "x_eval", "y_eval", "vx_eval", "vy_eval")
 STRUCTURE_BEARING_OUTPUTS = ("x", "y", "vx", "vy")
+
+
+def _checked_buffer(buffer: np.ndarray, n: int) -> np.ndarray:
+    if buffer.dtype != np.float64 or buffer.size != n or not buffer.flags.c_contiguous:
+        raise ValueError(f"buffer must be {n} contiguous float64 values")
+    return buffer
 
 
 def extraction_dir(path: Path) -> Path:
@@ -173,24 +179,44 @@ class FMUInstance:
         and the instance pointer to pass it. The caller checks the status."""
         return self.fmu.dll[name], ctypes.c_void_p(self.fmu.component)
 
+    def raw_call(self, name: str):
+        """``call(*args)``: the FMU's C function ``name`` on this instance (the
+        instance pointer comes first), with the dead-instance check, the call
+        count and the status check of :meth:`_call` — for the hot path."""
+        fn, component = self._raw(name)
+
+        def call(*args) -> None:
+            if self.dead:
+                self._check_alive()
+            self.calls += 1
+            status = fn(component, *args)
+            if status:
+                self._status(name, status)
+
+        return call
+
     def _status(self, method: str, status: int) -> None:
         """Raise for an FMI status above fmi2Warning (fmpy's rule)."""
         if status > 1:
             raise self._failure(method, FMICallException(function=method, status=status))
 
-    def real_getter(self, refs: list[int], copy: bool = True):
+    def real_getter(self, refs: list[int], copy: bool = True, buffer: np.ndarray | None = None):
         """A function returning the Real values of ``refs`` (one fmi2GetReal call).
 
         The value-reference and value buffers are built once (fmpy's getReal
         builds them per call, which cost more than the bearing physics). With
         ``copy=False`` the function returns its own buffer, which the next
-        call overwrites.
+        call overwrites; ``buffer``: a float64 array of len(refs) values to
+        read into instead (implies ``copy=False``).
         """
         key = ("get", tuple(refs))
+        if buffer is not None:
+            key = (*key, id(buffer))
+            copy = False
         if key not in self._accessors:
             n = len(refs)
             vr = (fmi2ValueReference * n)(*refs)
-            out = np.zeros(n)
+            out = np.zeros(n) if buffer is None else _checked_buffer(buffer, n)
             ptr = out.ctypes.data_as(ctypes.POINTER(fmi2Real))
             size = ctypes.c_size_t(n)
             call, component = self._raw("fmi2GetReal")
@@ -218,9 +244,7 @@ class FMUInstance:
         """
         n = len(refs)
         vr = (fmi2ValueReference * n)(*refs)
-        buf = np.zeros(n) if buffer is None else buffer
-        if buf.dtype != np.float64 or buf.size != n or not buf.flags.c_contiguous:
-            raise ValueError(f"buffer must be {n} contiguous float64 values")
+        buf = np.zeros(n) if buffer is None else _checked_buffer(buffer, n)
         ptr = buf.ctypes.data_as(ctypes.POINTER(fmi2Real))
         size = ctypes.c_size_t(n)
         call, component = self._raw("fmi2SetReal")
@@ -265,6 +289,19 @@ class FMUBearing:
         self.evaluate_at(u)
         return self.evaluation()
 
+    def bind(self, u: np.ndarray, out: np.ndarray):
+        """``evaluate()`` without arguments or copies: reads the motion from
+        ``u`` (4,) and writes the ten outputs into ``out`` (10,), both
+        contiguous float64 arrays the caller keeps (the master's rows)."""
+        send = self.instance.real_setter(self.instance.refs(BEARING_INPUTS), buffer=u)
+        receive = self.instance.real_getter(self.instance.refs(BEARING_OUTPUTS), buffer=out)
+
+        def evaluate() -> None:
+            send()
+            receive()
+
+        return evaluate
+
 
 class FMUStructure:
     """The GearShaftStructure FMU (or one with its ports) as a master component.
@@ -288,16 +325,22 @@ class FMUStructure:
             instance.refs([*names, "mesh_force", "transmission_error"]), copy=False
         )
         self._outputs: np.ndarray | None = None  # read since the last step / restore
+        self._get_state = instance.raw_call("fmi2GetFMUstate")
+        self._set_state = instance.raw_call("fmi2SetFMUstate")
+        self._free_state = instance.raw_call("fmi2FreeFMUstate")
+        self._do_step = instance.raw_call("fmi2DoStep")
 
     def get_state(self):
-        return self.instance._call("getFMUstate")
+        state = fmi2FMUstate()
+        self._get_state(ctypes.byref(state))
+        return state
 
     def set_state(self, state) -> None:
         self._outputs = None
-        self.instance._call("setFMUstate", state)
+        self._set_state(state)
 
     def release_state(self, state) -> None:
-        self.instance._call("freeFMUstate", state)
+        self._free_state(ctypes.byref(state))
 
     def set_bearing_inputs(self, evaluations: np.ndarray, points: np.ndarray) -> None:
         self._inputs[:, :10] = evaluations
@@ -305,10 +348,10 @@ class FMUStructure:
         self._send()
 
     def do_step(self, t: float, h: float) -> None:
+        """fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true): the master
+        restores states of t at most, never earlier."""
         self._outputs = None
-        ok = self.instance._call("doStep", currentCommunicationPoint=t, communicationStepSize=h)
-        if ok not in (None, 0):  # fmpy returns the status (0 = fmi2OK) or raises
-            raise CosimError(f"FMU {self.instance.name}: doStep at t = {t:.6g} s returned {ok}")
+        self._do_step(ctypes.c_double(t), ctypes.c_double(h), 1)
 
     def _read(self) -> np.ndarray:
         if self._outputs is None:

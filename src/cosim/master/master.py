@@ -139,16 +139,34 @@ class CoSimulation:
         self.stats = MasterStatistics()
         self.last_forces = np.zeros((N_BEARINGS, 2))
         self.last_iterations = 0
+        self._bind_bearings()
         self.predictor.reset(self.structure.interface_outputs().ravel())
 
     # -- one evaluation of every bearing --------------------------------------
 
+    def _bind_bearings(self) -> None:
+        """Components that can (``bind``) read and write the master's rows directly."""
+        self._u_rows = np.zeros((N_BEARINGS, 4))
+        self._eval_rows = np.zeros((N_BEARINGS, len(EVALUATION_FIELDS)))
+        self._bound = None
+        if all(hasattr(comp, "bind") for comp in self.bearings):
+            self._bound = [
+                comp.bind(self._u_rows[b], self._eval_rows[b])
+                for b, comp in enumerate(self.bearings)
+            ]
+
     def _evaluate(self, u: np.ndarray) -> np.ndarray:
         """Every bearing at its row of u (4, 4): the evaluations (4, 10)."""
         t0 = time.perf_counter()
-        evals = np.empty((N_BEARINGS, len(EVALUATION_FIELDS)))
-        for b, comp in enumerate(self.bearings):
-            evals[b] = comp.evaluate(u[b])
+        if self._bound is not None:
+            self._u_rows[:] = u
+            for evaluate in self._bound:
+                evaluate()
+            evals = self._eval_rows.copy()
+        else:
+            evals = np.empty((N_BEARINGS, len(EVALUATION_FIELDS)))
+            for b, comp in enumerate(self.bearings):
+                evals[b] = comp.evaluate(u[b])
         self.stats.bearing_calls += N_BEARINGS
         self.stats.time_bearings += time.perf_counter() - t0
         if not _all_finite(evals):
@@ -217,9 +235,7 @@ class CoSimulation:
         try:
             return self._iterate(saved, t, h)
         finally:
-            release = getattr(self.structure, "release_state", None)
-            if release is not None:
-                release(saved)
+            self.structure.release_state(saved)
 
     def _iterate(self, saved, t: float, h: float) -> int:
         self._clipped: set[int] = set()

@@ -354,6 +354,32 @@ def _film_error(status: int, eps: float, clearance: float, x, y, vx, vy, omega) 
     )
 
 
+def film_values(
+    bearing: JournalBearing,
+    x: float,
+    y: float,
+    vx: float,
+    vy: float,
+    omega: float,
+    peak_pressure: bool = False,
+) -> tuple[float, ...]:
+    """:func:`film_force` for Python floats, as a plain tuple in FilmState order
+    (fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cyx, cyy, eps, h_min, p_max):
+    for hot paths (an FMU's evaluation), without the type dispatch.
+
+    Raises what :func:`film_force` raises.
+    """
+    c = bearing.clearance
+    r = _film_core(
+        bearing.diameter * 0.5, bearing.length, c, bearing.viscosity, x, y, vx, vy, omega,
+        peak_pressure,
+    )  # fmt: skip
+    if r[0] != _FILM_OK:
+        raise _film_error(r[0], r[10], c, x, y, vx, vy, omega)
+    _, fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cyy, eps, h_min, p_max = r
+    return fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cxy, cyy, eps, h_min, p_max
+
+
 def _kernel(
     radius: float,
     length: float,

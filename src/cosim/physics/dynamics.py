@@ -310,12 +310,13 @@ class StructureStepper:
         return NewmarkState(t, x_new, v_new, a_new), StepReport(iterations, y_new, ydot, f)
 
     def _outputs(self, y, ydot, f, mesh_force, iterations) -> StepOutputs:
+        # y, ydot and f are the step's own new arrays: views of them are safe
         wheel = (self._wheel @ self.state.x).reshape(2, 2)
         return StepOutputs(
             time=self.state.time,
-            position=y[2:].reshape(N_BEARINGS, 2).copy(),
-            velocity=ydot[2:].reshape(N_BEARINGS, 2).copy(),
-            bearing_force=f[2:].reshape(N_BEARINGS, 2).copy(),
+            position=y[2:].reshape(N_BEARINGS, 2),
+            velocity=ydot[2:].reshape(N_BEARINGS, 2),
+            bearing_force=f[2:].reshape(N_BEARINGS, 2),
             mesh_force=float(mesh_force),
             transmission_error=float(y[0] - self.model.static.mesh_offset),
             wheel_motion=wheel,

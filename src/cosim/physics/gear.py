@@ -731,7 +731,11 @@ class MeshModel:
         d["_kin"] = (p.base_pitch, p.base_radius_pinion, p.path_start, p.path_length)
         dev = self.deviations
         d["_has_profile"] = dev.tip_relief_pinion > 0 or dev.tip_relief_gear > 0
+        d["_line_deviations"] = d["_has_profile"] or (
+            dev.pitch_errors_pinion is not None or dev.pitch_errors_gear is not None
+        )
         d["_line_arrays"] = {}
+        d["_lead_arrays"] = {}
         d["_ready"] = True
 
     # ---------------------------------------------------------- kinematics
@@ -754,6 +758,15 @@ class MeshModel:
                 s_line.append(s_a + d)
                 ids.append(j0 - k)
         return np.array(s_line), np.array(ids, dtype=int)
+
+    def _lead_points(self, n_lines: int) -> np.ndarray:
+        """e of n_lines lines with lead deviations only; cached, read-only."""
+        e = self._lead_arrays.get(n_lines)
+        if e is None:
+            e = np.tile(self._e_lead, n_lines)
+            e.setflags(write=False)
+            self._lead_arrays[n_lines] = e
+        return e
 
     def _point_arrays(self, n_lines: int):
         """(z, w, wz, line) of n_lines full lines; cached, read-only."""
@@ -779,15 +792,18 @@ class MeshModel:
         n_lines = s_line.size
         ns = self.slices
         dev = self.deviations
-        e_line = dev.profile(self.pair, s_line) if self._has_profile else np.zeros(n_lines)
         ptooth = np.mod(ids, self.pair.teeth_pinion)
         gtooth = np.mod(ids, self.pair.teeth_gear)
-        if dev.pitch_errors_pinion is not None:
-            e_line = e_line + dev.pitch_errors_pinion[ptooth]
-        if dev.pitch_errors_gear is not None:
-            e_line = e_line + dev.pitch_errors_gear[gtooth]
-        e = (e_line[:, None] + self._e_lead[None, :]).ravel()
         z, w, wz, line = self._point_arrays(n_lines)
+        if self._line_deviations:
+            e_line = dev.profile(self.pair, s_line) if self._has_profile else np.zeros(n_lines)
+            if dev.pitch_errors_pinion is not None:
+                e_line = e_line + dev.pitch_errors_pinion[ptooth]
+            if dev.pitch_errors_gear is not None:
+                e_line = e_line + dev.pitch_errors_gear[gtooth]
+            e = (e_line[:, None] + self._e_lead[None, :]).ravel()
+        else:  # lead only: the same e for every angle with n_lines lines
+            e = self._lead_points(n_lines)
         return ContactPoints(
             z=z,
             s=np.repeat(s_line, ns),
