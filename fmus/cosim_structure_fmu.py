@@ -11,6 +11,17 @@ velocity. Inputs never set by the importer stay at the static bearing forces
 and tangents, i.e. a bare ``fmpy simulate`` runs the structure on linearised
 bearings.
 
+Initialization Mode, with the parameter ``equilibrium_from_inputs`` true:
+once the importer sets bearing inputs, the outputs are the static
+equilibrium of the structure on those (linearised) bearings, and the run
+starts from the last one at exitInitializationMode. A master finds the
+coupled static equilibrium by iterating bearing evaluations and these
+outputs — through the FMUs, whatever the bearing FMUs are. The operating
+geometry (centre distance, mesh placement) stays the structure's own, from
+its short-bearing parameters. With false (the default, for importers that do
+not iterate their initialisation, e.g. libcosim) the run starts from the
+static state on the structure's own short-bearing model.
+
 The complete state (Newmark state + inputs) can be saved and restored
 (fmi2Get/SetFMUstate, serialisable), so a master can iterate a step.
 
@@ -80,12 +91,26 @@ class GearShaftStructure(Fmi2Slave):
         self._all_set.flags.writeable = False
         self._model = None
         self._stepper = None
+        self._initialising = True  # until exitInitializationMode
+        self._from_inputs = False  # parameter equilibrium_from_inputs
+        self._inputs_version = 0  # counts input changes (the static state follows them)
+        self._started_at = -1
 
         ports = Ports(self)
         for name, kind, unit, desc in STRUCTURE_PARAMETERS:
             ports.parameter(
                 name, unit, desc, self._par_getter(name), self._par_setter(name, kind), kind
             )
+        ports.parameter(
+            "equilibrium_from_inputs",
+            None,
+            "in Initialization Mode, the static state on the bearing inputs (for a master "
+            "that iterates the coupled static equilibrium); false: on the structure's own "
+            "short-bearing model",
+            lambda: self._from_inputs,
+            self._set_from_inputs,
+            bool,
+        )
         for b in range(N_BEARINGS):
             for j, (field, unit, desc) in enumerate(BEARING_INPUT_FIELDS):
                 ports.input(
@@ -98,7 +123,7 @@ class GearShaftStructure(Fmi2Slave):
                              self._journal_getter(b, j))  # fmt: skip
         for name, unit, desc in STRUCTURE_OUTPUTS:
             ports.output(name, unit, desc, self._global_getter(name))
-        ports.initial_depends_on_inputs = False  # the run starts from the static state
+        ports.initial_depends_on_inputs = True  # the static state follows the bearing inputs
         # The master moves all bearing inputs in one setReal and reads all
         # journal outputs in one getReal: one array store, one list.
         width = len(BEARING_INPUT_FIELDS)
@@ -126,6 +151,10 @@ class GearShaftStructure(Fmi2Slave):
 
         return setter
 
+    def _set_from_inputs(self, value) -> None:
+        self._from_inputs = bool(value)
+        self._stepper = None
+
     def _in_getter(self, b, j):
         def getter():
             self._ensure_model()
@@ -135,6 +164,7 @@ class GearShaftStructure(Fmi2Slave):
 
     def _in_setter(self, b, j):
         def setter(value):
+            self._inputs_version += 1
             self._u[b, j] = value
             if self._set is not self._all_set:
                 self._set[b, j] = True
@@ -142,6 +172,7 @@ class GearShaftStructure(Fmi2Slave):
         return setter
 
     def _store_inputs(self, flat_indices, values) -> None:
+        self._inputs_version += 1
         flat_indices = np.asarray(flat_indices)
         self._u.flat[flat_indices] = values
         if len(flat_indices) < self._u.size:
@@ -192,11 +223,28 @@ class GearShaftStructure(Fmi2Slave):
         return self._model
 
     def _started(self) -> StructureStepper:
+        follow = self._from_inputs and self._initialising
+        if follow and self._started_at != self._inputs_version:
+            self._stepper = None  # Initialization Mode: the static state follows the inputs
         if self._stepper is None:
             model = self._ensure_model()
             stepper = StructureStepper(model)
-            stepper.start(model.linear_bearings)
+            if follow and self._set.any():  # the equilibrium on the importer's bearings
+                bearings = self._linearisation()
+                try:
+                    x0 = model.static_under(bearings)
+                except (CosimError, np.linalg.LinAlgError) as err:
+                    self.log(
+                        f"{self.instance_name}: no static equilibrium on the bearing inputs "
+                        f"(forces and tangents b1..b4_*): {err}",
+                        Fmi2Status.error,
+                    )
+                    raise
+                stepper.start(bearings, x0=x0)
+            else:
+                stepper.start(model.linear_bearings)
             self._stepper = stepper
+            self._started_at = self._inputs_version
         return self._stepper
 
     def _linearisation(self) -> BearingLinearisation:
@@ -210,7 +258,8 @@ class GearShaftStructure(Fmi2Slave):
         )
 
     def exit_initialization_mode(self) -> None:
-        self._started()
+        self._started()  # the static state of the last inputs
+        self._initialising = False
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         stepper = self._started()

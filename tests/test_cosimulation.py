@@ -164,3 +164,37 @@ def test_system_missing_a_bearing_connection_is_refused_before_starting(tmp_path
     spec = load_system(broken, tmp_path / "x")
     with pytest.raises(InputError, match="bearing 2 .*bearing2.* lacks 1 of its 18"):
         cosimulation.identify_roles(spec)
+
+
+def test_foreign_bearings_start_in_the_coupled_static_equilibrium_found_through_the_fmus(
+    tmp_path,
+):
+    """Bearing FMUs with thicker oil (0.03 Pa·s) than the structure's own bearing
+    model (0.02 Pa·s): the master iterates the structure (in Initialization Mode)
+    and the bearing FMUs to their common static equilibrium. Each shaft rests on
+    two supports, so the bearing loads are statically determinate: every journal
+    must sit at its isolated bearing's equilibrium under the structure's loads."""
+    from cosim.physics.bearing import JournalBearing, static_equilibrium
+    from cosim.physics.structure import GearShaftModel
+
+    with zipfile.ZipFile(paper_system_path("nonlinear")) as zf:
+        zf.extractall(tmp_path / "sys")
+    ssv = tmp_path / "sys" / "resources" / "bearings_nonlinear.ssv"
+    text = ssv.read_text()
+    assert text.count('<ssv:Real value="0.02" unit="Pa.s"/>') == 4
+    ssv.write_text(
+        text.replace('<ssv:Real value="0.02" unit="Pa.s"/>', '<ssv:Real value="0.03" unit="Pa.s"/>')
+    )
+    s = cosimulation.simulate(tmp_path / "sys" / "SystemStructure.ssd", tmp_path / "out", periods=1)
+    assert s["status"] == "ok"
+    assert s["initial_equilibrium_iterations"] >= 2  # the structure's own guess was off
+    assert s["initial_force_mismatch"] < 1e-9
+    first = read_results(tmp_path / "out" / "results.csv")
+    model = GearShaftModel(SystemParameters())
+    for b, bearing in enumerate(model.params.bearings):
+        thick = JournalBearing(bearing.diameter, bearing.length, bearing.clearance, 0.03)
+        st = static_equilibrium(thick, model.static.loads[b], model.params.bearing_speed(b))
+        x0, y0 = first[f"b{b + 1}_x"][0], first[f"b{b + 1}_y"][0]
+        assert np.hypot(x0 - st.x0, y0 - st.y0) < 1e-6 * bearing.clearance
+        own = model.static.bearing_static[b]  # with 0.02 Pa·s: clearly elsewhere
+        assert np.hypot(x0 - own.x0, y0 - own.y0) > 1e-2 * bearing.clearance

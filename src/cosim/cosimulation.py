@@ -25,7 +25,7 @@ from cosim.master.fmu_components import (
     FMUInstance,
     FMUStructure,
 )
-from cosim.master.master import CoSimulation
+from cosim.master.master import CoSimulation, coupled_static_equilibrium
 
 N_BEARINGS = 4
 BEARING_KINDS = {"ShortJournalBearing": "nonlinear", "LinearJournalBearing": "linear"}
@@ -116,7 +116,11 @@ def instantiate(
     for key, value in (("speed", speed), ("torque", torque), ("unbalance", unbalance)):
         if value is not None:
             sparams[key] = value
-    structure = FMUInstance(comp[roles.structure].fmu, roles.structure, sparams)
+    # The structure stays in Initialization Mode: where it can, the master
+    # finds the coupled static equilibrium through it and the bearing FMUs.
+    if "equilibrium_from_inputs" in {v.name for v in read_variables(comp[roles.structure].fmu)}:
+        sparams["equilibrium_from_inputs"] = True
+    structure = FMUInstance(comp[roles.structure].fmu, roles.structure, sparams, initialise=False)
     get = structure.value
     pinion_speed = get("speed")
     ratio = get("teeth_pinion") / get("teeth_gear")
@@ -238,9 +242,6 @@ def _run(run: CoSimRun, spec, roles: Roles, algo, out_dir, periods, tolerance) -
     h = 2 * np.pi / (abs(run.speeds[0]) * z1) / steps_per_period
     steps = periods * steps_per_period
     predictor = PeriodicPredictor(steps_per_period) if algo.iterative else None
-    master = CoSimulation(
-        structure, bearings, algo, run.clearances, run.speeds, tolerance, predictor=predictor
-    )
     recorder = RunRecorder(
         out_dir, steps, steps_per_period * z1, run.clearances, get("static_mesh_force_max")
     )
@@ -252,15 +253,32 @@ def _run(run: CoSimRun, spec, roles: Roles, algo, out_dir, periods, tolerance) -
         "periods": periods,
         "system": str(spec.path),
     }
+    if run.params.get("equilibrium_from_inputs"):
+        try:
+            equilibrium = coupled_static_equilibrium(structure, bearings, run.clearances)
+        except CosimError as err:
+            reason = f"the initial static equilibrium: {err}"
+            recorder.summary(status="failed", reason=reason, **extra)
+            raise CosimError(f"co-simulation failed at {reason}") from err
+        extra["initial_equilibrium"] = "coupled, through the FMUs"
+        extra["initial_equilibrium_iterations"] = equilibrium.iterations
+        extra["initial_force_mismatch"] = equilibrium.force_mismatch
+    else:  # a structure FMU without the parameter: its own static state
+        structure.exit_initialization()
+        extra["initial_equilibrium"] = "the structure FMU's own"
+        u0 = structure.interface_outputs()
+        f0 = np.array([b.evaluate(u0[k])[:2] for k, b in enumerate(bearings)])
+        f_in = structure.static_bearing_forces()
+        extra["initial_force_mismatch"] = float(
+            np.max(np.linalg.norm(f0 - f_in, axis=1) / np.linalg.norm(f_in, axis=1))
+        )
     u = structure.interface_outputs()
     forces = np.array([b.evaluate(u[k])[:2] for k, b in enumerate(bearings)])
-    static = structure.static_bearing_forces()
-    mismatch = float(
-        np.max(np.linalg.norm(forces - static, axis=1) / np.linalg.norm(static, axis=1))
-    )
-    extra["initial_force_mismatch"] = mismatch
     mesh_force, te = structure.monitors()
     recorder.record(0.0, u[:, :2], u[:, 2:], forces, mesh_force, te, 0)
+    master = CoSimulation(
+        structure, bearings, algo, run.clearances, run.speeds, tolerance, predictor=predictor
+    )
     t0 = time.perf_counter()
     t = 0.0
     try:

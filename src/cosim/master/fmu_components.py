@@ -79,9 +79,18 @@ class FMUInstance:
         path: the .fmu file. name: instance name (used in messages).
         parameters: start values (variable name → value) set before initialisation.
         start_time: s.
+        initialise: leave Initialization Mode at once; with False the
+            instance stays in it until :meth:`exit_initialization`.
     """
 
-    def __init__(self, path: Path, name: str, parameters: dict | None = None, start_time=0.0):
+    def __init__(
+        self,
+        path: Path,
+        name: str,
+        parameters: dict | None = None,
+        start_time: float = 0.0,
+        initialise: bool = True,
+    ):
         self.name = name
         self.path = Path(path)
         self.md = read_fmu_description(self.path, f"component {name}")
@@ -108,7 +117,14 @@ class FMUInstance:
         self.set_start_values(parameters or {})
         self._call("setupExperiment", startTime=start_time)
         self._call("enterInitializationMode")
+        self.initialised = False
+        if initialise:
+            self.exit_initialization()
+
+    def exit_initialization(self) -> None:
+        """Leave Initialization Mode (fmi2ExitInitializationMode): step mode."""
         self._call("exitInitializationMode")
+        self.initialised = True
 
     def _call(self, method: str, *args, **kwargs):
         self._check_alive()
@@ -264,8 +280,9 @@ class FMUInstance:
     def close(self) -> None:
         """Terminate and free the instance (the shared extraction stays).
 
-        An instance that reported fmi2Fatal is only freed, as FMI 2.0 allows."""
-        if not self.dead:
+        An instance that reported fmi2Fatal, or is still in Initialization
+        Mode, is only freed, as FMI 2.0 allows."""
+        if not self.dead and self.initialised:
             self.fmu.terminate()
         self.fmu.freeInstance()
 
@@ -346,6 +363,18 @@ class FMUStructure:
         self._inputs[:, :10] = evaluations
         self._inputs[:, 10:] = points
         self._send()
+        if not self.instance.initialised:
+            self._outputs = None  # Initialization Mode: the static state follows the inputs
+
+    @property
+    def initialising(self) -> bool:
+        """In Initialization Mode (the outputs are the static state on the inputs)."""
+        return not self.instance.initialised
+
+    def exit_initialization(self) -> None:
+        """Start the run from the static state of the last bearing inputs."""
+        self._outputs = None
+        self.instance.exit_initialization()
 
     def do_step(self, t: float, h: float) -> None:
         """fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true): the master

@@ -174,12 +174,7 @@ class CoSimulation:
         return evals
 
     def _non_finite(self, evals: np.ndarray, u: np.ndarray):
-        b = int(np.flatnonzero(~np.isfinite(evals).all(axis=1))[0])
-        bad = [n for n, v in zip(EVALUATION_FIELDS, evals[b], strict=True) if not np.isfinite(v)]
-        raise NonFiniteOutput(
-            f"bearing {b + 1} ({self.bearings[b].name}) returned non-finite "
-            f"{', '.join(bad)} at (x, y, vx, vy) = {tuple(float(v) for v in u[b])}"
-        )
+        raise _non_finite(self.bearings, evals, u)
 
     def _structure_step(self, saved, t, h, evals, u, restore: bool) -> np.ndarray:
         if not self.coupling.uses_tangents:
@@ -336,3 +331,93 @@ class CoSimulation:
         s.iterations_max = max(s.iterations_max, iterations)
         s.time_total += time.perf_counter() - t0
         return u
+
+
+@dataclass
+class StaticEquilibrium:
+    """The coupled static equilibrium found through the components.
+
+    Attributes:
+        iterations: Newton iterations (bearing rounds after the first).
+        residual: the last force residual / (‖K‖ C) (dimensionless).
+        force_mismatch: max_b |F_b(q0) − F_in,b| / |F_in,b| at the start: the
+            bearings' forces at the start positions against those the
+            structure's static state was computed with.
+    """
+
+    iterations: int
+    residual: float
+    force_mismatch: float
+
+
+def _non_finite(bearings, evals: np.ndarray, u: np.ndarray) -> NonFiniteOutput:
+    """The error naming the first bearing with non-finite outputs and which."""
+    b = int(np.flatnonzero(~np.isfinite(evals).all(axis=1))[0])
+    bad = [n for n, v in zip(EVALUATION_FIELDS, evals[b], strict=True) if not np.isfinite(v)]
+    return NonFiniteOutput(
+        f"bearing {b + 1} ({bearings[b].name}) returned non-finite "
+        f"{', '.join(bad)} at (x, y, vx, vy) = {tuple(float(v) for v in u[b])}"
+    )
+
+
+def _evaluate_at_rest(bearings, u: np.ndarray) -> np.ndarray:
+    evals = np.array([comp.evaluate(u[b]) for b, comp in enumerate(bearings)])
+    if not _all_finite(evals):
+        raise _non_finite(bearings, evals, u)
+    return evals
+
+
+def coupled_static_equilibrium(
+    structure,
+    bearings: list[BearingComponent],
+    clearances: np.ndarray,
+    tolerance: float = 1e-12,
+    max_iterations: int = 50,
+) -> StaticEquilibrium:
+    """Newton on the journal positions at rest, through the components.
+
+    The structure must be in Initialization Mode (its outputs are its static
+    state on the bearing inputs). Each iteration evaluates every bearing at
+    the journal positions (zero velocity), gives the structure the forces
+    and stiffnesses and reads its static positions, until the bearing forces
+    there equal the linearised forces the structure used. The structure then
+    leaves Initialization Mode with the last, exact forces: the run starts in
+    equilibrium with any bearing FMU, not just the structure's own model.
+
+    Args:
+        structure: an FMU structure component in Initialization Mode.
+        bearings: the bearing components. clearances: per bearing (m).
+        tolerance: on the residual / (‖K‖ C). max_iterations: before failing.
+    """
+    criterion = ResidualCriterion(clearances, tolerance)
+    u = structure.interface_outputs()
+    u[:, 2:] = 0.0
+    evals = _evaluate_at_rest(bearings, u)
+    residual = math.inf
+    iteration = 0
+    while iteration < max_iterations:
+        iteration += 1
+        structure.set_bearing_inputs(evals, u)
+        u_next = structure.interface_outputs()
+        u_next[:, 2:] = 0.0
+        evals_next = _evaluate_at_rest(bearings, u_next)
+        residual = criterion.residual(evals, u, u_next, evals_next, math.inf)
+        u, evals = u_next, evals_next
+        if residual <= tolerance:
+            break
+    if residual > tolerance:
+        raise ConvergenceError(
+            f"the coupled static equilibrium did not converge in {max_iterations} iterations "
+            f"(last force residual {residual:.3g} of K·C, tolerance {tolerance:g})"
+        )
+    # The forces at the converged positions, exactly: the structure's static
+    # state moves by the residual's order squared.
+    structure.set_bearing_inputs(evals, u)
+    u0 = structure.interface_outputs()
+    u0[:, 2:] = 0.0
+    start = _evaluate_at_rest(bearings, u0)
+    mismatch = np.linalg.norm(start[:, :2] - evals[:, :2], axis=1) / np.linalg.norm(
+        evals[:, :2], axis=1
+    )
+    structure.exit_initialization()
+    return StaticEquilibrium(iteration, residual, float(mismatch.max()))

@@ -240,11 +240,18 @@ class StructureStepper:
         return [6 * lay.pinion_wheel_node, 6 * lay.pinion_wheel_node + 1,
                 6 * lay.gear_wheel_node, 6 * lay.gear_wheel_node + 1]  # fmt: skip
 
-    def start(self, bearings: BearingModel) -> StepOutputs:
-        """Initial state (t = 0, static position, zero velocity) and its outputs."""
+    def start(self, bearings: BearingModel, x0: np.ndarray | None = None) -> StepOutputs:
+        """Initial state (t = 0, static position, zero velocity) and its outputs.
+
+        Args:
+            bearings: the bearing model of the initial acceleration.
+            x0: the static DOF vector to start from (m, rad); default the
+                model's own static state (:meth:`GearShaftModel.static_under`
+                gives it for other bearings).
+        """
         m = self.model
         self._bearings = bearings
-        x0 = m.static.x
+        x0 = m.static.x if x0 is None else x0
         eta0 = self.modal.to_modal(m.mass, x0)
         self.state = self.integrator.initial_state(
             0.0, eta0, np.zeros_like(eta0), self._force, self.integrator.external_force(0.0)

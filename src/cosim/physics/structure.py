@@ -788,6 +788,28 @@ class GearShaftModel:
         force = self.interface_forces(mesh, mesh_offset, bearings)
         return solver.solve(force, t, y_start)
 
+    def static_under(self, bearings: BearingModel, y_start: np.ndarray | None = None) -> np.ndarray:
+        """Static DOF vector x (m, rad) at t = 0 with the bearing model ``bearings``.
+
+        The structure's own operating geometry (centre distance, line of
+        centres, mesh placement) is kept; only the journal supports change —
+        e.g. a :class:`~cosim.physics.dynamics.BearingLinearisation` from
+        bearing FMUs, so a master can find the coupled static equilibrium.
+
+        Args:
+            bearings: bearing model evaluated at rest (q̇ = 0).
+            y_start: Newton start on the interface (default: Uᵀ x_static).
+        """
+        st = self.static
+        if getattr(self, "_own_statics", None) is None:
+            self._own_statics = self._static_solver(
+                self.interface, self.mesh, st.bearing_static, self.static_forcing(st.pair)
+            )
+        y0 = self.interface.T @ st.x if y_start is None else y_start
+        return self._static_solve(
+            self._own_statics, self.mesh, st.mesh_offset, 0.0, st.bearing_static, bearings, y0
+        )
+
     def quasi_static(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Quasi-static mesh force (N) and transmission error (m) at the given instants.
 
