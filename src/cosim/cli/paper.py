@@ -26,7 +26,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         choices=("cosim", "monolithic"),
         default="monolithic",
         help="engine of the sweep (default monolithic: a full sweep through the FMUs takes "
-        "about an hour on 2 cores; the reference point is always cross-checked through the FMUs)",
+        "about 20 minutes on 2 cores, ~3x the monolithic one; the reference point is always "
+        "cross-checked through the FMUs)",
     )
     p.add_argument("--workers", type=int, default=2, help="local Dask worker processes")
     p.add_argument("--scheduler", help="address of an existing Dask scheduler")
