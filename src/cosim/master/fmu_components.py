@@ -189,17 +189,16 @@ class FMUInstance:
         """Set the Real values of ``refs`` (one fmi2SetReal call)."""
         self.real_setter(refs)(values)
 
-    def _raw(self, name: str):
-        """The FMU's C function ``name`` as loaded by fmpy, without fmpy's Python
-        wrapper (logging hook, argument conversion: about 0.6 µs a call),
-        and the instance pointer to pass it. The caller checks the status."""
-        return self.fmu.dll[name], ctypes.c_void_p(self.fmu.component)
-
     def raw_call(self, name: str):
-        """``call(*args)``: the FMU's C function ``name`` on this instance (the
-        instance pointer comes first), with the dead-instance check, the call
-        count and the status check of :meth:`_call` — for the hot path."""
-        fn, component = self._raw(name)
+        """``call(*args)``: the FMU's C function ``name`` on this instance.
+
+        The function as fmpy loaded it from the FMU's library, without fmpy's
+        Python wrapper (logging hook, argument conversion: about 0.6 µs a
+        call); the instance pointer is passed first. Keeps the dead-instance
+        check, the call count and the status check of :meth:`_call` — for
+        the hot path; arguments must be ctypes values.
+        """
+        fn, component = self.fmu.dll[name], ctypes.c_void_p(self.fmu.component)
 
         def call(*args) -> None:
             if self.dead:
@@ -233,17 +232,11 @@ class FMUInstance:
             n = len(refs)
             vr = (fmi2ValueReference * n)(*refs)
             out = np.zeros(n) if buffer is None else _checked_buffer(buffer, n)
-            ptr = out.ctypes.data_as(ctypes.POINTER(fmi2Real))
-            size = ctypes.c_size_t(n)
-            call, component = self._raw("fmi2GetReal")
+            args = (vr, ctypes.c_size_t(n), out.ctypes.data_as(ctypes.POINTER(fmi2Real)))
+            call = self.raw_call("fmi2GetReal")
 
             def get() -> np.ndarray:
-                if self.dead:
-                    self._check_alive()
-                self.calls += 1
-                status = call(component, vr, size, ptr)
-                if status:
-                    self._status("fmi2GetReal", status)
+                call(*args)
                 return out
 
             self._accessors[key] = get
@@ -261,19 +254,13 @@ class FMUInstance:
         n = len(refs)
         vr = (fmi2ValueReference * n)(*refs)
         buf = np.zeros(n) if buffer is None else _checked_buffer(buffer, n)
-        ptr = buf.ctypes.data_as(ctypes.POINTER(fmi2Real))
-        size = ctypes.c_size_t(n)
-        call, component = self._raw("fmi2SetReal")
+        args = (vr, ctypes.c_size_t(n), buf.ctypes.data_as(ctypes.POINTER(fmi2Real)))
+        call = self.raw_call("fmi2SetReal")
 
         def set_(values=None) -> None:
             if values is not None:
                 buf[:] = values
-            if self.dead:
-                self._check_alive()
-            self.calls += 1
-            status = call(component, vr, size, ptr)
-            if status:
-                self._status("fmi2SetReal", status)
+            call(*args)
 
         return set_
 

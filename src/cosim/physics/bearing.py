@@ -369,13 +369,17 @@ def film_values(
 
     Raises what :func:`film_force` raises.
     """
-    c = bearing.clearance
-    r = _film_core(
-        bearing.diameter * 0.5, bearing.length, c, bearing.viscosity, x, y, vx, vy, omega,
-        peak_pressure,
+    return _values(
+        bearing.diameter * 0.5, bearing.length, bearing.clearance, bearing.viscosity,
+        x, y, vx, vy, omega, peak_pressure,
     )  # fmt: skip
+
+
+def _values(radius, length, clearance, mu, x, y, vx, vy, omega, peak_pressure):
+    """The FilmState fields of :func:`_film_core`, or its error raised."""
+    r = _film_core(radius, length, clearance, mu, x, y, vx, vy, omega, peak_pressure)
     if r[0] != _FILM_OK:
-        raise _film_error(r[0], r[10], c, x, y, vx, vy, omega)
+        raise _film_error(r[0], r[10], clearance, x, y, vx, vy, omega)
     _, fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cyy, eps, h_min, p_max = r
     return fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cxy, cyy, eps, h_min, p_max
 
@@ -398,11 +402,7 @@ def _kernel(
         BearingContactError: eps >= 1 or a non-finite result near the wall.
         InputError: non-finite state.
     """
-    r = _film_core(radius, length, clearance, mu, x, y, vx, vy, omega, peak_pressure)
-    if r[0] != _FILM_OK:
-        raise _film_error(r[0], r[10], clearance, x, y, vx, vy, omega)
-    _, fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cyy, eps, h_min, p_max = r
-    return FilmState(fx, fy, kxx, kxy, kyx, kyy, cxx, cxy, cxy, cyy, eps, h_min, p_max)
+    return FilmState(*_values(radius, length, clearance, mu, x, y, vx, vy, omega, peak_pressure))
 
 
 @njit
