@@ -210,6 +210,24 @@ class FMUInstance:
 
         return call
 
+    def _bound_call(self, name: str, vr, n: int, ptr, result=None):
+        """``call()``: fmi2GetReal / fmi2SetReal(instance, vr, n, ptr) with its
+        arguments bound (no argument handling per call), the checks of
+        :meth:`raw_call`, returning ``result``."""
+        fn, component = self.fmu.dll[name], ctypes.c_void_p(self.fmu.component)
+        size = ctypes.c_size_t(n)
+
+        def call():
+            if self.dead:
+                self._check_alive()
+            self.calls += 1
+            status = fn(component, vr, size, ptr)
+            if status:
+                self._status(name, status)
+            return result
+
+        return call
+
     def _status(self, method: str, status: int) -> None:
         """Raise for an FMI status above fmi2Warning (fmpy's rule)."""
         if status > 1:
@@ -232,14 +250,8 @@ class FMUInstance:
             n = len(refs)
             vr = (fmi2ValueReference * n)(*refs)
             out = np.zeros(n) if buffer is None else _checked_buffer(buffer, n)
-            args = (vr, ctypes.c_size_t(n), out.ctypes.data_as(ctypes.POINTER(fmi2Real)))
-            call = self.raw_call("fmi2GetReal")
-
-            def get() -> np.ndarray:
-                call(*args)
-                return out
-
-            self._accessors[key] = get
+            ptr = out.ctypes.data_as(ctypes.POINTER(fmi2Real))
+            self._accessors[key] = self._bound_call("fmi2GetReal", vr, n, ptr, result=out)
         get = self._accessors[key]
         return (lambda: get().copy()) if copy else get
 
@@ -248,19 +260,18 @@ class FMUInstance:
 
         Called with a sequence of floats, it copies them into its buffer
         first. ``buffer``: a float64 array of len(refs) values to send
-        instead (the caller fills it; the function is then called without
-        arguments).
+        instead (the caller fills it; the function then takes no arguments).
         """
         n = len(refs)
         vr = (fmi2ValueReference * n)(*refs)
         buf = np.zeros(n) if buffer is None else _checked_buffer(buffer, n)
-        args = (vr, ctypes.c_size_t(n), buf.ctypes.data_as(ctypes.POINTER(fmi2Real)))
-        call = self.raw_call("fmi2SetReal")
+        call = self._bound_call("fmi2SetReal", vr, n, buf.ctypes.data_as(ctypes.POINTER(fmi2Real)))
+        if buffer is not None:
+            return call
 
-        def set_(values=None) -> None:
-            if values is not None:
-                buf[:] = values
-            call(*args)
+        def set_(values) -> None:
+            buf[:] = values
+            call()
 
         return set_
 
