@@ -25,9 +25,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--engine",
         choices=("cosim", "monolithic"),
         default="monolithic",
-        help="engine of the sweep (default monolithic: a full sweep through the FMUs takes "
-        "about 20 minutes on 2 cores, ~3x the monolithic one; the reference point is always "
-        "cross-checked through the FMUs)",
+        help="engine of the sweep (default monolithic: through the FMUs each run takes about "
+        "3x longer, 1.8 s against 0.5 s at the paper's point on this machine; the reference "
+        "point is always cross-checked through the FMUs)",
     )
     p.add_argument("--workers", type=int, default=2, help="local Dask worker processes")
     p.add_argument("--scheduler", help="address of an existing Dask scheduler")
