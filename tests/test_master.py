@@ -143,27 +143,34 @@ def test_quadratic_convergence_predicts_only_from_enough_well_resolved_observati
     assert quad.next_below(3.0e-7)
 
 
-def test_periodic_predictor_is_exact_for_a_periodic_motion_with_linear_drift():
-    """u(k) = p(k) + a + b k, p of period T: r(k) = u(k) − u(k−T) = b T is constant,
-    so u(k+1−T) + 2 r(k) − r(k−1) is exact; the quadratic predictor is not."""
+def test_periodic_predictor_is_exact_for_a_periodic_motion_with_polynomial_drift():
+    """u(k) = p(k) + drift(k), p of period T. With one period of history the
+    predictor is exact for a linear drift, with two for a quadratic one; a
+    quadratic extrapolation through the last steps is not (p has kinks)."""
     period = 32
     rng = np.random.default_rng(5)
     shape = rng.normal(size=(period, 16))  # any periodic motion, kinks included
 
-    def u(k):
-        return shape[k % period] + 0.3 + 0.01 * k
+    def u(k, c=0.0):
+        return shape[k % period] + 0.3 + 0.01 * k + c * k * k
 
-    periodic, quadratic = PeriodicPredictor(period), Predictor(order=2)
-    for pred in (periodic, quadratic):
-        pred.reset(u(0))
-    for k in range(1, 3 * period):
+    def predictors(n, c):
+        periodic, quadratic = PeriodicPredictor(period), Predictor(order=2)
         for pred in (periodic, quadratic):
-            pred.accept(u(k), 1e-5)
-    n = 3 * period - 1
+            pred.reset(u(0, c))
+            for k in range(1, n + 1):
+                pred.accept(u(k, c), 1e-5)
+        return periodic, quadratic
+
+    n = period + 5  # one period of history: linear drift
+    periodic, quadratic = predictors(n, 0.0)
     assert np.allclose(periodic.predict(1e-5), u(n + 1), rtol=0, atol=1e-12)
     assert np.max(np.abs(quadratic.predict(1e-5) - u(n + 1))) > 0.1
+    n = 3 * period  # two periods: quadratic drift
+    periodic, _ = predictors(n, 1e-4)
+    assert np.allclose(periodic.predict(1e-5), u(n + 1, 1e-4), rtol=0, atol=1e-11)
     # a step change restarts the history: the quadratic fallback
-    assert np.array_equal(periodic.predict(0.5e-5), u(n))
+    assert np.array_equal(periodic.predict(0.5e-5), u(n, 1e-4))
 
 
 def test_periodic_predictor_needs_a_period_and_two_steps_of_history():

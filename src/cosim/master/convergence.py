@@ -151,14 +151,17 @@ class Predictor:
 class PeriodicPredictor(Predictor):
     """Extrapolation that knows the excitation period (T steps, the mesh period).
 
-    u(n+1) ≈ u(n+1−T) + 2 r(n) − r(n−1), with r(k) = u(k) − u(k−T): the
-    motion of one period earlier plus a linear extrapolation of how the
-    motion changes from period to period. Tooth-contact changes kink the
+    With two periods of history, u(n+1) ≈ 2 u(n+1−T) − u(n+1−2T) + 2 s(n) −
+    s(n−1), s(k) = u(k) − 2 u(k−T) + u(k−2T): the motion of the last two
+    periods extrapolated to this one, plus a linear extrapolation of how that
+    guess was off. Exact for a periodic motion with a drift quadratic in
+    time; with one period of history, u(n+1−T) + 2 r(n) − r(n−1), r(k) = u(k)
+    − u(k−T), exact for a linear drift. Tooth-contact changes kink the
     journal motion twice per mesh period, where a polynomial through the last
-    steps is worst; in a periodic regime this predictor carries them over
-    from the last period (paper case: 1.8 instead of 2.2 Newton iterations a
-    step). With less than T + 2 steps of history at the current step size it
-    is the quadratic :class:`Predictor`.
+    steps is worst; this predictor carries the kinks over from the earlier
+    periods (paper case: 1.70 instead of 2.17 Newton iterations a step).
+    With less than T + 2 steps of history at the current step size it is the
+    quadratic :class:`Predictor`.
 
     Args:
         period_steps: the excitation period in steps (>= 2).
@@ -169,10 +172,14 @@ class PeriodicPredictor(Predictor):
         if period_steps < 2:
             raise ValueError(f"period_steps = {period_steps} must be >= 2")
         self.period = int(period_steps)
-        self.keep = self.period + 2
+        self.keep = 2 * self.period + 2
 
     def predict(self, dt: float) -> np.ndarray:
         h, t = self._history, self.period
         if (self._dt is not None and dt != self._dt) or len(h) < t + 2:
             return super().predict(dt)
-        return h[-t] + 2 * (h[-1] - h[-1 - t]) - (h[-2] - h[-2 - t])
+        if len(h) < 2 * t + 2:
+            return h[-t] + 2 * (h[-1] - h[-1 - t]) - (h[-2] - h[-2 - t])
+        s_n = h[-1] - 2 * h[-1 - t] + h[-1 - 2 * t]
+        s_m = h[-2] - 2 * h[-2 - t] + h[-2 - 2 * t]
+        return 2 * h[-t] - h[-2 * t] + 2 * s_n - s_m
