@@ -87,9 +87,11 @@ def test_tiny_sweep_through_dask_writes_csv_traces_and_plots(tmp_path, monkeypat
 
 def test_interrupted_sweep_reruns_only_the_missing_points(tmp_path):
     out = tmp_path / "sw"
-    speeds = [300.0 + 50 * k for k in range(12)]
+    # Many short points: the interrupt lands long before they could all be done,
+    # however slow the machine is at that moment.
+    speeds = [300.0 + 25 * k for k in range(40)]
     args = ["sweep", "--speeds", ",".join(f"{s:g}" for s in speeds), "--torques", "200",
-            "--bearing", "linear", "--periods", "24", "--engine", "monolithic",
+            "--bearing", "linear", "--periods", "8", "--engine", "monolithic",
             "--workers", "1", "--out", str(out), "--no-progress", "--no-plots"]  # fmt: skip
     proc = subprocess.Popen([sys.executable, "-c", CLI, *args], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
@@ -108,7 +110,7 @@ def test_interrupted_sweep_reruns_only_the_missing_points(tmp_path):
     # a crash in the middle of writing a line: the cut line is dropped and that point reruns
     with open(csv_path, "a") as f:
         f.write("1250,200,0.0005,linear,monol")
-    points = grid(speeds, [200], [0.5e-3], ["linear"], "monolithic", 24)
+    points = grid(speeds, [200], [0.5e-3], ["linear"], "monolithic", 8)
     outcome = run_sweep(points, out, workers=1, progress=False, plot=False)
     assert outcome.skipped == len(done)
     assert outcome.ran == len(speeds) - len(done)
