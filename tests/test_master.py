@@ -181,3 +181,27 @@ def test_periodic_predictor_needs_a_period_and_two_steps_of_history():
     assert np.allclose(pred.predict(1.0), 25.0)  # quadratic extrapolation of k²
     with pytest.raises(ValueError, match="period_steps"):
         PeriodicPredictor(1)
+
+
+def test_aitken_keeps_converging_without_halving_steps_over_a_thousand_steps(model):
+    """With ω allowed to go negative, Aitken stalled near the tolerance on the
+    paper's case and the master halved 13 of 1024 steps (a different Newmark
+    discretisation each, ~4e-4 C off the monolithic run); kept positive: none."""
+    steps = 1024
+    stepper = StructureStepper(model)
+    stepper.start(model.nonlinear_bearings)
+    reference = np.array([stepper.step(model.nonlinear_bearings).position for _ in range(steps)])
+    p = model.params
+    master = CoSimulation(
+        PhysicsStructure(model), physics_bearings(model), make_coupling("aitken"),
+        [b.clearance for b in p.bearings], [p.bearing_speed(b) for b in range(4)],
+        predictor=PeriodicPredictor(p.steps_per_mesh_period),
+    )  # fmt: skip
+    positions = np.array([master.step(k * p.time_step, p.time_step)[:, :2] for k in range(steps)])
+    assert master.stats.rejected_steps == 0
+    assert error_over_clearance(model, positions, reference) < 1e-6
+
+
+def test_aitken_relaxation_bounds_are_checked():
+    with pytest.raises(InputError, match="relaxation bounds"):
+        make_coupling("aitken", min_relaxation=0.0)

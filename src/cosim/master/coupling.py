@@ -72,18 +72,33 @@ class Explicit(Coupling):
 class Aitken(Coupling):
     """Fixed point with dynamic Aitken relaxation.
 
+    The relaxation ω is kept in [min_relaxation, max_relaxation]. Küttler &
+    Wall let it go negative; on the paper's case that made it stall near the
+    tolerance (13 halved steps in 1024, each a different discretisation of
+    that step); kept positive, none.
+
     Args:
         initial_relaxation: ω of the first iteration of every step (0 < ω ≤ 1).
-        max_relaxation: |ω| is capped at this value.
+        max_relaxation, min_relaxation: bounds of ω (0 < min ≤ max).
     """
 
     name = "aitken"
 
-    def __init__(self, initial_relaxation: float = 0.5, max_relaxation: float = 1.0) -> None:
+    def __init__(
+        self,
+        initial_relaxation: float = 0.5,
+        max_relaxation: float = 1.0,
+        min_relaxation: float = 0.02,
+    ) -> None:
         if not 0 < initial_relaxation <= 1:
             raise InputError(f"initial_relaxation = {initial_relaxation} must be in (0, 1]")
+        if not 0 < min_relaxation <= max_relaxation:
+            raise InputError(
+                f"relaxation bounds [{min_relaxation}, {max_relaxation}]: need 0 < min <= max"
+            )
         self.initial_relaxation = initial_relaxation
         self.max_relaxation = max_relaxation
+        self.min_relaxation = min_relaxation
         self.start_step()
 
     def start_step(self) -> None:
@@ -97,7 +112,7 @@ class Aitken(Coupling):
             denom = float(dr @ dr)
             if denom > 0:
                 self._omega = -self._omega * float(self._last_residual @ dr) / denom
-                self._omega = float(np.clip(self._omega, -self.max_relaxation, self.max_relaxation))
+                self._omega = float(np.clip(self._omega, self.min_relaxation, self.max_relaxation))
         self._last_residual = r
         return u + self._omega * r
 
