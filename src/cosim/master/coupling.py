@@ -167,8 +167,11 @@ class IQNILS(Coupling):
         keep = np.abs(np.diag(rr)) > self.filter_tolerance * np.abs(rr).max()
         if not keep.any():
             return u + self.initial_relaxation * r
-        v, w = v[:, keep], w[:, keep]
-        c, *_ = np.linalg.lstsq(v, -r, rcond=None)
+        if not keep.all():
+            v, w = v[:, keep], w[:, keep]
+            q, rr = np.linalg.qr(v)
+        # least squares V c ≈ −r through the QR factors (R c = −Qᵀr)
+        c = np.linalg.solve(rr, -(q.T @ r))
         return u_out + w @ c
 
 
