@@ -175,10 +175,10 @@ class GearShaftStructure(Fmi2Slave):
         self._inputs_version += 1
         flat_indices = np.asarray(flat_indices)
         self._u.flat[flat_indices] = values
-        if len(flat_indices) < self._u.size:
+        if self._set is not self._all_set:  # (once all are set, the shared all-true mask)
             self._set.flat[flat_indices] = True
-        elif self._set is not self._all_set:  # every input (the master): all set now
-            self._set = self._all_set
+            if self._set.all():
+                self._set = self._all_set
 
     def _output_list(self) -> list[float]:
         """Journal motion per bearing, mesh force, TE, wheel motion (block order)."""
@@ -295,6 +295,7 @@ class GearShaftStructure(Fmi2Slave):
             self._ensure_model()
         self._u = state["u"].copy()
         self._set = state["set"] if state["set"] is self._all_set else state["set"].copy()
+        self._started_at = -1  # (Initialization Mode: the static state follows the inputs)
         if state["stepper"] is None:
             self._stepper = None
         else:

@@ -290,6 +290,23 @@ def test_structure_state_restore_is_exact(fmus):
         slave.close()
 
 
+def test_structure_takes_single_inputs_after_a_full_set(fmus):
+    """The master sets all 56 bearing inputs at once; an importer may then set
+    one alone (the full set switches the slave to a shared all-set mask)."""
+    from cosim.master.fmu_components import STRUCTURE_BEARING_INPUTS
+
+    slave = Slave(fmus["GearShaftStructure"])
+    names = [f"b{b}_{f}" for b in range(1, 5) for f in STRUCTURE_BEARING_INPUTS]
+    try:
+        values = slave.get(names)
+        slave.set(names, values)
+        slave.set(["b2_Fy"], [-1234.5])
+        slave.set(["b2_Fy", "b4_Kxx"], [-1000.0, 2e8])
+        assert slave.get(["b2_Fy", "b4_Kxx", "b1_Fx"]).tolist() == [-1000.0, 2e8, values[0]]
+    finally:
+        slave.close()
+
+
 # --------------------------------------------------------------------------
 # co-simulation loop = monolithic solver
 # --------------------------------------------------------------------------

@@ -205,3 +205,44 @@ def test_aitken_keeps_converging_without_halving_steps_over_a_thousand_steps(mod
 def test_aitken_relaxation_bounds_are_checked():
     with pytest.raises(InputError, match="relaxation bounds"):
         make_coupling("aitken", min_relaxation=0.0)
+
+
+def test_a_step_retried_after_a_bearing_failure_starts_from_the_same_time(model):
+    """A bearing that cannot answer after a structure step (NaN even at the
+    cut-back iterates) makes the master halve the step: the retry must restart
+    the structure from t, not from where the failed try left it."""
+    p = model.params
+    h = p.time_step
+    bearings = physics_bearings(model)
+
+    class Poisoned:
+        name = "poisoned"
+
+        def __init__(self, inner):
+            self.inner, self.poison = inner, 0
+
+        def evaluate(self, u):
+            if self.poison > 0:
+                self.poison -= 1
+                return np.full(10, np.nan)
+            return self.inner.evaluate(u)
+
+    class Trigger(PhysicsStructure):
+        armed = True
+
+        def do_step(self, t, step):
+            super().do_step(t, step)
+            if self.armed and t >= 20 * h:  # after this structure step: no answer
+                self.armed = False
+                bearings[0].poison = 31  # the evaluation and its 30 cuts
+
+    bearings[0] = Poisoned(bearings[0])
+    structure = Trigger(model)
+    master = CoSimulation(
+        structure, bearings, make_coupling("newton"),
+        [b.clearance for b in p.bearings], [p.bearing_speed(b) for b in range(4)],
+    )  # fmt: skip
+    for k in range(24):
+        master.step(k * h, h)
+        assert structure.stepper.state.time == pytest.approx((k + 1) * h, rel=1e-12)
+    assert master.stats.rejected_steps == 1 and not structure.armed

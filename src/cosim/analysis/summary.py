@@ -80,6 +80,7 @@ class RunRecorder:
         block[:, 4:6] = force
         row[-2] = mesh_force
         row[-1] = transmission_error
+        self.writer.commit_row()
         self._count += 1
         self.iterations_sum += iterations
         if iterations > self.iterations_max:

@@ -55,26 +55,30 @@ class ResultsWriter:
         self._file.write(",".join(columns) + "\n")
 
     def next_row(self) -> np.ndarray:
-        """The next row (a view into the block) for the caller to fill."""
+        """The next row (a view into the block) for the caller to fill, then
+        :meth:`commit_row` (a row left uncommitted is not written)."""
         if self._n == self.flush_every:
             self.flush()
-        row = self._block[self._n]
+        return self._block[self._n]
+
+    def commit_row(self) -> None:
+        """Queue the row :meth:`next_row` handed out."""
         self._n += 1
-        return row
 
     def append(self, row: np.ndarray) -> None:
         """Queue one row (len(columns) floats)."""
         self.next_row()[:] = row
+        self.commit_row()
 
     def flush(self) -> None:
         """Write the queued rows and flush them to disk."""
         if self._n:
-            rows = self._block[: self._n]
+            n, self._n = self._n, 0  # each row goes out (and through on_block) once
+            rows = self._block[:n]
             if self.on_block is not None:
                 self.on_block(rows)
             np.savetxt(self._file, rows, delimiter=",", fmt="%.12g")
-            self.rows_written += self._n
-            self._n = 0
+            self.rows_written += n
         self._file.flush()
         os.fsync(self._file.fileno())
 

@@ -355,7 +355,8 @@ class FMUStructure:
         self._set_state(state)
 
     def release_state(self, state) -> None:
-        self._free_state(ctypes.byref(state))
+        if not self.instance.dead:  # a dead instance is only freed (FMI 2.0)
+            self._free_state(ctypes.byref(state))
 
     def set_bearing_inputs(self, evaluations: np.ndarray, points: np.ndarray) -> None:
         self._inputs[:, :10] = evaluations

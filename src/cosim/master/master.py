@@ -229,6 +229,13 @@ class CoSimulation:
         saved = self.structure.get_state()
         try:
             return self._iterate(saved, t, h)
+        except ComponentFailure:
+            raise  # the component is gone: nothing to restore
+        except CosimError:
+            # Whatever failed after a structure step (non-convergence, a bearing
+            # that cannot answer, a discarded doStep), the retry starts from t.
+            self.structure.set_state(saved)
+            raise
         finally:
             self.structure.release_state(saved)
 
@@ -288,7 +295,6 @@ class CoSimulation:
         self._not_converged(saved, t, h, measure)
 
     def _not_converged(self, saved, t: float, h: float, measure: float):
-        self.structure.set_state(saved)
         wall = (
             f"; iterates left the model of bearing(s) {sorted(self._clipped)} "
             "(for a film: the journal at the wall, eps -> 1)"
