@@ -243,6 +243,10 @@ def test_a_step_retried_after_a_bearing_failure_starts_from_the_same_time(model)
         [b.clearance for b in p.bearings], [p.bearing_speed(b) for b in range(4)],
     )  # fmt: skip
     for k in range(24):
+        halved_before = master.stats.rejected_steps
         master.step(k * h, h)
         assert structure.stepper.state.time == pytest.approx((k + 1) * h, rel=1e-12)
+        if master.stats.rejected_steps > halved_before:
+            # the predictor's history holds the two half steps, spaced h/2
+            assert master.predictor._dt == h / 2
     assert master.stats.rejected_steps == 1 and not structure.armed

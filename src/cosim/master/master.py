@@ -308,9 +308,13 @@ class CoSimulation:
         )
 
     def advance(self, t: float, h: float, depth: int = 0) -> int:
-        """Advance by h, halving the step on non-convergence; returns iterations."""
+        """Advance by h, halving the step on non-convergence; returns iterations.
+
+        Every accepted (sub-)step goes into the predictor's history with its
+        own length, so the history's spacing stays true after a halving.
+        """
         try:
-            return self.try_step(t, h)
+            iterations = self.try_step(t, h)
         except ComponentFailure:
             raise  # the component is gone: no retry
         except CosimError as err:
@@ -321,8 +325,9 @@ class CoSimulation:
                 ) from err
             self.stats.rejected_steps += 1
             first = self.advance(t, h / 2, depth + 1)
-            self.predictor.accept(self.structure.interface_outputs().ravel(), h / 2)
             return first + self.advance(t + h / 2, h / 2, depth + 1)
+        self.predictor.accept(self.structure.interface_outputs().ravel(), h)
+        return iterations
 
     def step(self, t: float, h: float) -> np.ndarray:
         """One accepted step of the run; returns the interface motion (4, 4)."""
@@ -330,7 +335,6 @@ class CoSimulation:
         iterations = self.advance(t, h)
         self.last_iterations = iterations
         u = self.structure.interface_outputs()
-        self.predictor.accept(u.ravel(), h)
         s = self.stats
         s.steps += 1
         s.iterations += iterations
