@@ -163,13 +163,8 @@ class GearShaftStructure(Fmi2Slave):
         return getter
 
     def _in_setter(self, b, j):
-        def setter(value):
-            self._inputs_version += 1
-            self._u[b, j] = value
-            if self._set is not self._all_set:
-                self._set[b, j] = True
-
-        return setter
+        flat = (b * len(BEARING_INPUT_FIELDS) + j,)
+        return lambda value: self._store_inputs(flat, [value])
 
     def _store_inputs(self, flat_indices, values) -> None:
         self._inputs_version += 1

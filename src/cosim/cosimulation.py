@@ -25,7 +25,7 @@ from cosim.master.fmu_components import (
     FMUInstance,
     FMUStructure,
 )
-from cosim.master.master import CoSimulation, coupled_static_equilibrium
+from cosim.master.master import CoSimulation, coupled_static_equilibrium, evaluate_bearings
 
 N_BEARINGS = 4
 BEARING_KINDS = {"ShortJournalBearing": "nonlinear", "LinearJournalBearing": "linear"}
@@ -263,17 +263,16 @@ def _run(run: CoSimRun, spec, roles: Roles, algo, out_dir, periods, tolerance) -
         extra["initial_equilibrium"] = "coupled, through the FMUs"
         extra["initial_equilibrium_iterations"] = equilibrium.iterations
         extra["initial_force_mismatch"] = equilibrium.force_mismatch
+        forces = equilibrium.forces
     else:  # a structure FMU without the parameter: its own static state
         structure.exit_initialization()
         extra["initial_equilibrium"] = "the structure FMU's own"
-        u0 = structure.interface_outputs()
-        f0 = np.array([b.evaluate(u0[k])[:2] for k, b in enumerate(bearings)])
+        forces = evaluate_bearings(bearings, structure.interface_outputs())[:, :2]
         f_in = structure.static_bearing_forces()
         extra["initial_force_mismatch"] = float(
-            np.max(np.linalg.norm(f0 - f_in, axis=1) / np.linalg.norm(f_in, axis=1))
+            np.max(np.linalg.norm(forces - f_in, axis=1) / np.linalg.norm(f_in, axis=1))
         )
     u = structure.interface_outputs()
-    forces = np.array([b.evaluate(u[k])[:2] for k, b in enumerate(bearings)])
     mesh_force, te = structure.monitors()
     recorder.record(0.0, u[:, :2], u[:, 2:], forces, mesh_force, te, 0)
     master = CoSimulation(

@@ -204,27 +204,27 @@ class Ports:
 
     def get_plan(self, vrs: list[int]) -> list[int] | None:
         """Block positions of ``vrs`` if all are block outputs, else None (cached)."""
-        key = tuple(vrs)
-        plan = self._get_plans.get(key, False)
-        if plan is False:
-            pos = self.block_positions
-            plan = [pos[vr] for vr in key] if all(vr in pos for vr in key) else None
-            if len(self._get_plans) < _MAX_PLANS:
-                self._get_plans[key] = plan
-        return plan
+        return _plan(self._get_plans, vrs, self.block_positions, list)
 
     def set_plan(self, vrs: list[int]) -> np.ndarray | tuple[int, ...] | None:
-        """Flat array indices (int array) of ``vrs`` if all are array inputs, else None (cached)."""
-        key = tuple(vrs)
-        plan = self._set_plans.get(key, False)
-        if plan is False:
-            idx = self.array_indices
-            plan = np.array([idx[vr] for vr in key]) if all(vr in idx for vr in key) else None
-            if plan is not None and len(plan) <= 8:
-                plan = tuple(plan.tolist())  # short: a tuple iterates faster
-            if len(self._set_plans) < _MAX_PLANS:
-                self._set_plans[key] = plan
-        return plan
+        """Flat array indices of ``vrs`` if all are array inputs, else None (cached):
+        an int array, or a tuple for up to 8 (a short tuple iterates faster)."""
+        return _plan(
+            self._set_plans, vrs, self.array_indices,
+            lambda idx: tuple(idx) if len(idx) <= 8 else np.array(idx),
+        )  # fmt: skip
+
+
+def _plan(cache: dict, vrs: list[int], index: dict[int, int], make):
+    """``make([index[vr] for vr in vrs])`` if every vr is in ``index``, else None;
+    remembered per value-reference list (up to _MAX_PLANS lists)."""
+    key = tuple(vrs)
+    plan = cache.get(key, False)
+    if plan is False:
+        plan = make([index[vr] for vr in key]) if all(vr in index for vr in key) else None
+        if len(cache) < _MAX_PLANS:
+            cache[key] = plan
+    return plan
 
 
 def get_real(slave, vrs: list[int]) -> list[float]:

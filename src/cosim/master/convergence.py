@@ -64,16 +64,15 @@ class ResidualCriterion:
     δF / ‖K + (2/h) C‖ — the bearing's own dynamic stiffness; the shaft only
     stiffens the node further — so the test is that displacement against
     tolerance · C (and hence the velocity, v = 2Δq/h − v_n, against
-    tolerance · 2C/h, as :meth:`CoSimulation.criterion`).
+    tolerance · 2C/h, as :meth:`CoSimulation.criterion`); the caller compares
+    :meth:`residual` with its tolerance.
 
     Args:
         clearances: radial clearance per bearing (m).
-        tolerance: relative tolerance (dimensionless).
     """
 
-    def __init__(self, clearances: np.ndarray, tolerance: float = 1e-9) -> None:
+    def __init__(self, clearances: np.ndarray) -> None:
         self.clearances = np.ascontiguousarray(clearances, dtype=float)
-        self.tolerance = tolerance
 
     def residual(self, evals, u, u_out, evals_out, h: float) -> float:
         """The displacement the residual stands for, / C (dimensionless, max over bearings).

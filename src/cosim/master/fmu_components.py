@@ -98,7 +98,6 @@ class FMUInstance:
         self.unzipdir = str(extraction_dir(self.path))
         self.calls = 0
         self.dead = False
-        self._accessors: dict = {}
         self.fmu = FMU2Slave(
             guid=self.md.guid,
             unzipDirectory=self.unzipdir,
@@ -182,8 +181,8 @@ class FMUInstance:
         return [self.variable(n).valueReference for n in names]
 
     def get(self, refs: list[int]) -> np.ndarray:
-        """Real values of ``refs`` (one fmi2GetReal call)."""
-        return self.real_getter(refs)()
+        """Real values of ``refs`` (one fmi2GetReal call; a new array)."""
+        return self.real_getter(refs, copy=False)()
 
     def set(self, refs: list[int], values) -> None:
         """Set the Real values of ``refs`` (one fmi2SetReal call)."""
@@ -236,24 +235,19 @@ class FMUInstance:
     def real_getter(self, refs: list[int], copy: bool = True, buffer: np.ndarray | None = None):
         """A function returning the Real values of ``refs`` (one fmi2GetReal call).
 
-        The value-reference and value buffers are built once (fmpy's getReal
-        builds them per call, which cost more than the bearing physics). With
+        The value-reference and value buffers are built once per accessor
+        (fmpy's getReal builds them per call, which cost more than the
+        bearing physics): keep the accessor for repeated reads. With
         ``copy=False`` the function returns its own buffer, which the next
         call overwrites; ``buffer``: a float64 array of len(refs) values to
         read into instead (implies ``copy=False``).
         """
-        key = ("get", tuple(refs))
-        if buffer is not None:
-            key = (*key, id(buffer))
-            copy = False
-        if key not in self._accessors:
-            n = len(refs)
-            vr = (fmi2ValueReference * n)(*refs)
-            out = np.zeros(n) if buffer is None else _checked_buffer(buffer, n)
-            ptr = out.ctypes.data_as(ctypes.POINTER(fmi2Real))
-            self._accessors[key] = self._bound_call("fmi2GetReal", vr, n, ptr, result=out)
-        get = self._accessors[key]
-        return (lambda: get().copy()) if copy else get
+        n = len(refs)
+        vr = (fmi2ValueReference * n)(*refs)
+        out = np.zeros(n) if buffer is None else _checked_buffer(buffer, n)
+        ptr = out.ctypes.data_as(ctypes.POINTER(fmi2Real))
+        get = self._bound_call("fmi2GetReal", vr, n, ptr, result=out)
+        return (lambda: get().copy()) if copy and buffer is None else get
 
     def real_setter(self, refs: list[int], buffer: np.ndarray | None = None):
         """A function setting the Real values of ``refs`` (one fmi2SetReal call).

@@ -133,7 +133,7 @@ class CoSimulation:
         self.max_iterations = max_iterations or coupling.max_iterations
         self.max_halvings = max_halvings
         self.predictor = predictor or Predictor(order=coupling.predictor_order)
-        self.residual = ResidualCriterion(self.clearances, tolerance)
+        self.residual = ResidualCriterion(self.clearances)
         self.quadratic = QuadraticConvergence(tolerance)
         self._criteria: dict[float, ScaledCriterion] = {}
         self.stats = MasterStatistics()
@@ -145,36 +145,27 @@ class CoSimulation:
     # -- one evaluation of every bearing --------------------------------------
 
     def _bind_bearings(self) -> None:
-        """Components that can (``bind``) read and write the master's rows directly."""
+        """One no-argument evaluation per bearing, reading the master's row of
+        motion and writing its row of outputs: the component's own ``bind``
+        (FMUs: no copies), else a wrapper of its ``evaluate``."""
         self._u_rows = np.zeros((N_BEARINGS, 4))
         self._eval_rows = np.zeros((N_BEARINGS, len(EVALUATION_FIELDS)))
-        self._bound = None
-        if all(hasattr(comp, "bind") for comp in self.bearings):
-            self._bound = [
-                comp.bind(self._u_rows[b], self._eval_rows[b])
-                for b, comp in enumerate(self.bearings)
-            ]
+        self._bound = [
+            comp.bind(u, out) if hasattr(comp, "bind") else _bind_plain(comp, u, out)
+            for comp, u, out in zip(self.bearings, self._u_rows, self._eval_rows, strict=True)
+        ]
 
     def _evaluate(self, u: np.ndarray) -> np.ndarray:
         """Every bearing at its row of u (4, 4): the evaluations (4, 10)."""
         t0 = time.perf_counter()
-        if self._bound is not None:
-            self._u_rows[:] = u
-            for evaluate in self._bound:
-                evaluate()
-            evals = self._eval_rows.copy()
-        else:
-            evals = np.empty((N_BEARINGS, len(EVALUATION_FIELDS)))
-            for b, comp in enumerate(self.bearings):
-                evals[b] = comp.evaluate(u[b])
+        self._u_rows[:] = u
+        for evaluate in self._bound:
+            evaluate()
+        evals = self._eval_rows.copy()
         self.stats.bearing_calls += N_BEARINGS
         self.stats.time_bearings += time.perf_counter() - t0
-        if not _all_finite(evals):
-            self._non_finite(evals, u)
+        _check_finite(self.bearings, evals, u)
         return evals
-
-    def _non_finite(self, evals: np.ndarray, u: np.ndarray):
-        raise _non_finite(self.bearings, evals, u)
 
     def _structure_step(self, saved, t, h, evals, u, restore: bool) -> np.ndarray:
         if not self.coupling.uses_tangents:
@@ -353,27 +344,38 @@ class StaticEquilibrium:
         force_mismatch: max_b |F_b(q0) − F_in,b| / |F_in,b| at the start: the
             bearings' forces at the start positions against those the
             structure's static state was computed with.
+        forces: the bearings' film forces at the start positions q0, (4, 2) N.
     """
 
     iterations: int
     residual: float
     force_mismatch: float
+    forces: np.ndarray
 
 
-def _non_finite(bearings, evals: np.ndarray, u: np.ndarray) -> NonFiniteOutput:
-    """The error naming the first bearing with non-finite outputs and which."""
+def _bind_plain(comp: BearingComponent, u: np.ndarray, out: np.ndarray):
+    def evaluate() -> None:
+        out[:] = comp.evaluate(u)
+
+    return evaluate
+
+
+def _check_finite(bearings, evals: np.ndarray, u: np.ndarray) -> None:
+    """Raise NonFiniteOutput naming the first bearing with non-finite outputs and which."""
+    if _all_finite(evals):
+        return
     b = int(np.flatnonzero(~np.isfinite(evals).all(axis=1))[0])
     bad = [n for n, v in zip(EVALUATION_FIELDS, evals[b], strict=True) if not np.isfinite(v)]
-    return NonFiniteOutput(
+    raise NonFiniteOutput(
         f"bearing {b + 1} ({bearings[b].name}) returned non-finite "
         f"{', '.join(bad)} at (x, y, vx, vy) = {tuple(float(v) for v in u[b])}"
     )
 
 
-def _evaluate_at_rest(bearings, u: np.ndarray) -> np.ndarray:
+def evaluate_bearings(bearings: list[BearingComponent], u: np.ndarray) -> np.ndarray:
+    """Every bearing at its row of u (4, 4): the evaluations (4, 10), checked finite."""
     evals = np.array([comp.evaluate(u[b]) for b, comp in enumerate(bearings)])
-    if not _all_finite(evals):
-        raise _non_finite(bearings, evals, u)
+    _check_finite(bearings, evals, u)
     return evals
 
 
@@ -399,10 +401,10 @@ def coupled_static_equilibrium(
         bearings: the bearing components. clearances: per bearing (m).
         tolerance: on the residual / (‖K‖ C). max_iterations: before failing.
     """
-    criterion = ResidualCriterion(clearances, tolerance)
+    criterion = ResidualCriterion(clearances)
     u = structure.interface_outputs()
     u[:, 2:] = 0.0
-    evals = _evaluate_at_rest(bearings, u)
+    evals = evaluate_bearings(bearings, u)
     residual = math.inf
     iteration = 0
     while iteration < max_iterations:
@@ -410,7 +412,7 @@ def coupled_static_equilibrium(
         structure.set_bearing_inputs(evals, u)
         u_next = structure.interface_outputs()
         u_next[:, 2:] = 0.0
-        evals_next = _evaluate_at_rest(bearings, u_next)
+        evals_next = evaluate_bearings(bearings, u_next)
         residual = criterion.residual(evals, u, u_next, evals_next, math.inf)
         u, evals = u_next, evals_next
         if residual <= tolerance:
@@ -425,9 +427,9 @@ def coupled_static_equilibrium(
     structure.set_bearing_inputs(evals, u)
     u0 = structure.interface_outputs()
     u0[:, 2:] = 0.0
-    start = _evaluate_at_rest(bearings, u0)
+    start = evaluate_bearings(bearings, u0)
     mismatch = np.linalg.norm(start[:, :2] - evals[:, :2], axis=1) / np.linalg.norm(
         evals[:, :2], axis=1
     )
     structure.exit_initialization()
-    return StaticEquilibrium(iteration, residual, float(mismatch.max()))
+    return StaticEquilibrium(iteration, residual, float(mismatch.max()), start[:, :2])

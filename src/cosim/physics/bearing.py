@@ -561,11 +561,7 @@ def film_force(
         BearingContactError: eps = |q|/C >= 1 (the journal touches the wall).
         InputError: non-finite state.
     """
-    scalar = _SCALAR_TYPES
-    if (
-        type(x) in scalar and type(y) in scalar and type(vx) in scalar and type(vy) in scalar
-        and type(omega) in scalar
-    ) or all(_is_scalar(v) for v in (x, y, vx, vy, omega)):  # fmt: skip
+    if all(map(_is_scalar, (x, y, vx, vy, omega))):
         return _kernel(
             bearing.diameter * 0.5,
             bearing.length,

@@ -341,6 +341,7 @@ class CondensedNewmark:
         self._flex = np.ascontiguousarray(interface.T @ self._gain)  # H = UᵀA⁻¹U
         self._forcing_raw = [np.asarray(v, float) for v, _ in forcing]
         self._forcing_functions = [fn for _, fn in forcing]
+        self._weights_at: tuple[float, np.ndarray] | None = None  # last t and its weights
         self.tolerance = np.ascontiguousarray(tolerance, dtype=float)
         self.max_iterations = max_iterations
         # C-contiguous float copies for the compiled kernels
@@ -392,9 +393,8 @@ class CondensedNewmark:
     def forcing_weights(self, t: float) -> np.ndarray:
         """The forcing functions' values at t, (k,) (kept for the last t: a
         co-simulation master re-steps the same instant several times)."""
-        cached = getattr(self, "_weights_at", None)
-        if cached is not None and cached[0] == t:
-            return cached[1]
+        if self._weights_at is not None and self._weights_at[0] == t:
+            return self._weights_at[1]
         weights = np.array([fn(t) for fn in self._forcing_functions], dtype=float)
         weights.flags.writeable = False
         self._weights_at = (t, weights)

@@ -801,14 +801,20 @@ class GearShaftModel:
             y_start: Newton start on the interface (default: Uᵀ x_static).
         """
         st = self.static
-        if getattr(self, "_own_statics", None) is None:
-            self._own_statics = self._static_solver(
-                self.interface, self.mesh, st.bearing_static, self.static_forcing(st.pair)
-            )
         y0 = self.interface.T @ st.x if y_start is None else y_start
         return self._static_solve(
-            self._own_statics, self.mesh, st.mesh_offset, 0.0, st.bearing_static, bearings, y0
-        )
+            self._operating_statics(), self.mesh, st.mesh_offset, 0.0, st.bearing_static,
+            bearings, y0,
+        )  # fmt: skip
+
+    def _operating_statics(self) -> _CondensedStatics:
+        """The static solver of the operating geometry (factored once, then kept)."""
+        if self.__dict__.get("_statics_solver") is None:
+            st = self.static
+            self._statics_solver = self._static_solver(
+                self.interface, self.mesh, st.bearing_static, self.static_forcing(st.pair)
+            )
+        return self._statics_solver
 
     def quasi_static(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Quasi-static mesh force (N) and transmission error (m) at the given instants.
@@ -818,9 +824,7 @@ class GearShaftModel:
         """
         st = self.static
         force = self.interface_forces(self.mesh, st.mesh_offset, self.nonlinear_bearings)
-        solver = self._static_solver(
-            self.interface, self.mesh, st.bearing_static, self.static_forcing(st.pair)
-        )
+        solver = self._operating_statics()
         out_f, out_te = np.zeros(len(times)), np.zeros(len(times))
         y = self.interface.T @ st.x
         for i, t in enumerate(times):
