@@ -64,8 +64,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "static",
         help="static equilibrium under a vertical load and the 8 linear coefficients",
         description="Static equilibrium of the journal under a load W acting on it along -y "
-        f"(eccentricity by dichotomy on the Ocvirk load capacity, eps < {EPS_STATIC_MAX}; "
-        "finite bearing: Brent's method on its load capacity, within its table's range), "
+        "(eccentricity by dichotomy on the load capacity: Ocvirk's closed form, "
+        f"eps < {EPS_STATIC_MAX}; the finite bearing's table, within its range eps < 0.99; "
+        f"with --direct, Brent's method on the direct Reynolds solve, eps < {EPS_STATIC_MAX}), "
         "and the stiffness K and damping C there.",
     )
     _geometry(static)

@@ -1,4 +1,5 @@
-"""``cosim build``: build the FMUs (bearing, linear bearing, structure) into build/fmus."""
+"""``cosim build``: build the four FMUs (structure, short, linear and finite bearing) into
+build/fmus."""
 
 from __future__ import annotations
 
@@ -11,10 +12,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser(
         "build",
-        help="build the FMUs (ShortJournalBearing, LinearJournalBearing, GearShaftStructure)",
-        description="Build the three FMI 2.0 co-simulation FMUs with pythonfmu, each "
+        help="build the FMUs (GearShaftStructure, ShortJournalBearing, LinearJournalBearing, "
+        "FiniteJournalBearing)",
+        description="Build the four FMI 2.0 co-simulation FMUs (GearShaftStructure, "
+        "ShortJournalBearing, LinearJournalBearing, FiniteJournalBearing) with pythonfmu, each "
         "bundling the cosim package, fix their modelDescription.xml (units, output "
-        "dependencies, InitialUnknowns) and check them with fmpy validate.",
+        "dependencies, InitialUnknowns), patch their linux64 wrapper against pythonfmu 0.7's "
+        "crash at exit and check them with fmpy validate. The SSP archives of the paper's "
+        "system are packed by 'python -m cosim.io.ssp_pack' (or 'make fmus').",
     )
     add_arguments(p)
     p.set_defaults(func=run)

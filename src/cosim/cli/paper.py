@@ -30,8 +30,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         choices=("cosim", "monolithic"),
         default="monolithic",
         help="engine of the sweep (default monolithic: through the FMUs each run takes about "
-        "3x longer, 1.8 s against 0.5 s at the paper's point on this machine; the reference "
-        "point is always cross-checked through the FMUs)",
+        "3.8x longer, 1.94 s against 0.51 s at the paper's point in make bench, README "
+        "'Speed'; the reference point is always cross-checked through the FMUs)",
     )
     p.add_argument(
         "--viscosity",
@@ -61,7 +61,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="skip the low-speed study of R (77 runs, 7 speeds × 11 variants)",
     )
-    p.add_argument("--workers", type=int, default=2, help="local Dask worker processes")
+    p.add_argument("--workers", type=int, default=2, help="local Dask worker processes (default 2)")
     p.add_argument("--scheduler", help="address of an existing Dask scheduler")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)

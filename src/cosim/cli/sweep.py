@@ -10,10 +10,11 @@ from pathlib import Path
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "sweep",
-        help="run a speed/torque/unbalance/bearing sweep on Dask",
-        description="Run every combination of speeds, torques, unbalances and bearing models "
-        "as independent runs on Dask; append each finished point to OUT/sweep.csv at once "
-        "(re-running skips the points already there) and plot OUT/*.png.",
+        help="run a speed/torque/unbalance/bearing/viscosity/L-over-D sweep on Dask",
+        description="Run every combination of speeds, torques, unbalances, bearing models, "
+        "oil viscosities and bearing L/D as independent runs on Dask; append each finished "
+        "point to OUT/sweep.csv at once (re-running skips the points already there) and plot "
+        "OUT/*.png.",
     )
     p.add_argument("--speeds", required=True, help="pinion speeds, rad/s: START:STOP:STEP or V1,V2")
     p.add_argument("--torques", default="200", help="input torques, N·m: T1,T2,... (default 200)")
@@ -26,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--unbalance",
         default="0.5e-3",
-        help="mass eccentricities m·e (m), M1,M2,...",
+        help="mass eccentricities m·e (m), M1,M2,... (default 0.5e-3)",
     )
     p.add_argument("--periods", type=int, default=256, help="mesh periods per run (default 256)")
     p.add_argument(
@@ -42,7 +43,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "assumptions'); needs --engine monolithic",
     )
     p.add_argument("--out", type=Path, required=True, help="sweep folder")
-    p.add_argument("--engine", choices=("cosim", "monolithic"), default="cosim")
+    p.add_argument(
+        "--engine",
+        choices=("cosim", "monolithic"),
+        default="cosim",
+        help="engine of every point (default cosim: the paper's FMU system, whose bearings "
+        "carry their own dimensions and oil, hence --viscosity and --l-over-d need monolithic)",
+    )
     p.add_argument(
         "--workers", type=int, default=2, help="processes of the local Dask cluster (default 2)"
     )
