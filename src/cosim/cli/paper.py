@@ -31,7 +31,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default="monolithic",
         help="engine of the sweep (default monolithic: through the FMUs each run takes about "
         "3.8x longer, 1.94 s against 0.51 s at the paper's point in make bench, README "
-        "'Speed'; the reference point is always cross-checked through the FMUs)",
+        "'Speed'; the monolithic sweep is cross-checked through the FMUs at the 700 rad/s "
+        "point, at the model's viscosity)",
     )
     p.add_argument(
         "--viscosity",
