@@ -39,6 +39,7 @@ from cosim.physics._jit import njit
 from cosim.physics.bearing import (
     _FILM_OK,
     JournalBearing,
+    StaticSolution,
     _film_bearings,
     film_force,
     static_equilibrium,
@@ -216,6 +217,10 @@ class FilmBearings:
             b, lambda: film_force(bearing, x, y, vx, vy, speed, peak_pressure=False), "film_force"
         )
 
+    def static_equilibrium(self, b: int, load) -> StaticSolution:
+        """Static equilibrium of bearing b (0-based) under ``load`` (Wx, Wy) N."""
+        return static_equilibrium(self.bearings[b], load, self.speeds[b])
+
 
 @njit
 def _finite_film_force_arrays(params, data, ranges, which, q, qdot):
@@ -261,6 +266,12 @@ class FiniteFilmBearings:
         bearing, speed, table = self.bearings[b], self.speeds[b], self.tables[b]
         _raise_bearing_failure(
             b, lambda: finite_film_force(bearing, x, y, vx, vy, speed, table), "the table"
+        )
+
+    def static_equilibrium(self, b: int, load) -> StaticSolution:
+        """Static equilibrium of bearing b (0-based) under ``load`` (Wx, Wy) N, on its table."""
+        return finite_static_equilibrium(
+            self.bearings[b], load, self.speeds[b], table=self.tables[b]
         )
 
 
@@ -872,32 +883,22 @@ class GearShaftModel:
 
     def bearing_statics(self, loads: np.ndarray) -> list:
         """Static equilibria (StaticSolution) of the four bearings under ``loads``
-        (4, 2) N, with the film model of the parameters."""
-        p = self.params
-        if p.film_model == "finite":
-            tables = self.nonlinear_bearings.tables
-            return [
-                finite_static_equilibrium(p.bearings[b], loads[b], p.bearing_speed(b),
-                                          table=tables[b])
-                for b in range(N_BEARINGS)
-            ]  # fmt: skip
-        return [
-            static_equilibrium(p.bearings[b], loads[b], p.bearing_speed(b))
-            for b in range(N_BEARINGS)
-        ]
+        (4, 2) N, with the film model of the parameters (that of
+        :attr:`nonlinear_bearings`)."""
+        film = self.nonlinear_bearings
+        return [film.static_equilibrium(b, loads[b]) for b in range(N_BEARINGS)]
 
     @property
     def nonlinear_bearings(self) -> FilmBearings | FiniteFilmBearings:
         """Bearing model: the non-linear film force and its tangents — the
         short-bearing closed form, or the finite bearing's table
-        (``params.film_model``)."""
-        p = self.params
-        speeds = [p.bearing_speed(b) for b in range(N_BEARINGS)]
-        if p.film_model == "finite":
-            if self.__dict__.get("_finite_bearings") is None:  # stacks the tables once
-                self._finite_bearings = FiniteFilmBearings(p.bearings, speeds)
-            return self._finite_bearings
-        return FilmBearings(p.bearings, speeds)
+        (``params.film_model``). Made once (the finite one stacks its tables)."""
+        if self.__dict__.get("_nonlinear_bearings") is None:
+            p = self.params
+            speeds = [p.bearing_speed(b) for b in range(N_BEARINGS)]
+            film = FiniteFilmBearings if p.film_model == "finite" else FilmBearings
+            self._nonlinear_bearings = film(p.bearings, speeds)
+        return self._nonlinear_bearings
 
     @property
     def linear_bearings(self) -> LinearBearings:
