@@ -6,9 +6,10 @@ ten values of :data:`~cosim.master.components.EVALUATION_FIELDS`. A bearing
 FMU may give the tangents itself, give them through the FMI 2.0 standard way,
 or give only its force. Each case is a class here, with the same small
 component interface the master talks to (``name``, ``evaluate(u)``,
-``bind(u, out)``, ``tangents_current`` and, where the tangents are kept
-between points, ``refresh()``); which one a bearing gets is decided once, from
-what its FMU offers (:func:`bearing_component`). The master and the couplings
+``tangents_current``, ``bind(u, out)`` where an evaluation can skip the
+copies and, where the tangents are kept between points, ``refresh()``);
+which one a bearing gets is decided once, from what its FMU offers
+(:func:`bearing_component`). The master and the couplings
 never know which source a bearing uses.
 
 - :class:`TangentOutputs` — the FMU's own outputs ``Kxx … Cyy`` (the
@@ -60,13 +61,6 @@ class BearingPorts:
     motion: tuple[str, str, str, str]
     force: tuple[str, str]
     tangents: tuple[str, ...] | None = None
-
-
-def _bind_evaluate(component, u: np.ndarray, out: np.ndarray):
-    def evaluate() -> None:
-        out[:] = component.evaluate(u)
-
-    return evaluate
 
 
 class TangentOutputs:
@@ -141,9 +135,6 @@ class DirectionalDerivatives:
             out[base + 2 + j % 2] = -self._column[1]
         return out
 
-    def bind(self, u: np.ndarray, out: np.ndarray):
-        return _bind_evaluate(self, u, out)
-
 
 class FiniteDifferences:
     """Tangents from one-sided finite differences of the FMU's force, kept.
@@ -185,10 +176,8 @@ class FiniteDifferences:
         q, v = steps[0] * clearance, steps[1] * velocity_scale
         self._steps = np.array([q, q, v, v])
         self.restore_state = restore_state
-        self._jacobian: np.ndarray | None = None  # ∂F/∂u (2, 4)
         self._at = np.zeros(4)  # the point of the last evaluation
-        self._out = np.zeros(len(EVALUATION_FIELDS))
-        self._row: np.ndarray | None = None  # the master's output row (bind)
+        self._out = np.zeros(len(EVALUATION_FIELDS))  # F there, the kept tangents
         self.tangents_current = False
         self.probes = 0  # Jacobians probed
 
@@ -204,23 +193,17 @@ class FiniteDifferences:
         self._at[:] = u
         out = self._out
         out[:2] = f
-        if self._jacobian is None:
+        if not self.probes:
             self._probe()
         else:
             self.tangents_current = False
         return out
 
-    def bind(self, u: np.ndarray, out: np.ndarray):
-        self._row = out
-        return _bind_evaluate(self, u, out)
-
     def refresh(self) -> np.ndarray:
         """Probe the Jacobian again at the last evaluated point; returns the
         eight tangents there (N/m, N·s/m), also written into the last
-        evaluation (and the master's row, if bound)."""
+        evaluation (kept for the evaluations that follow)."""
         self._probe()
-        if self._row is not None:
-            self._row[2:] = self._out[2:]
         return self._out[2:].copy()
 
     def _probe(self) -> None:
@@ -253,7 +236,6 @@ class FiniteDifferences:
                 self._free(state)
             else:
                 self._force(u0)  # the FMU's inputs back at the evaluated point
-        self._jacobian = jac
         out = self._out
         out[2:6] = -jac[:, :2].ravel()
         out[6:] = -jac[:, 2:].ravel()

@@ -160,7 +160,7 @@ class CoSimulation:
     def _bind_bearings(self) -> None:
         """One no-argument evaluation per bearing, reading the master's row of
         motion and writing its row of outputs: the component's own ``bind``
-        (FMUs: no copies), else a wrapper of its ``evaluate``."""
+        (an FMU's tangent outputs: no copies), else a wrapper of its ``evaluate``."""
         self._u_rows = np.zeros((N_BEARINGS, 4))
         self._eval_rows = np.zeros((N_BEARINGS, len(EVALUATION_FIELDS)))
         self._bound = [
