@@ -23,7 +23,7 @@ import numpy as np
 
 from cosim.errors import CosimError, InputError, RunFailed
 from cosim.io.recorder import RunRecorder
-from cosim.master.convergence import PeriodicPredictor
+from cosim.master.convergence import PeriodicPredictor, velocity_scales
 from cosim.master.coupling import make_coupling
 from cosim.master.fmu_components import (
     BEARING_INPUTS,
@@ -489,9 +489,9 @@ def _run(run: CoSimRun, spec, roles: Roles, algo, out_dir, periods, tolerance) -
     start = structure.interface_outputs()
     start[:, 2:] = 0.0
     bearings, jacobians = [], []
+    scales = velocity_scales(run.clearances, run.speeds, h)
     for b, (inst, ports) in enumerate(zip(run.bearings, run.ports, strict=True)):
-        velocity_scale = run.clearances[b] * max(abs(run.speeds[b]), 2.0 / h)
-        comp, note = bearing_component(inst, ports, run.clearances[b], velocity_scale, start[b])
+        comp, note = bearing_component(inst, ports, run.clearances[b], scales[b], start[b])
         bearings.append(comp)
         jacobians.append(note + comp.source)
     steps = periods * steps_per_period

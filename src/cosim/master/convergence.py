@@ -10,6 +10,16 @@ import numpy as np
 from cosim.physics._jit import njit
 
 
+def velocity_scales(clearances: np.ndarray, speeds: np.ndarray, h: float) -> np.ndarray:
+    """C·max(|ω|, 2/h) per bearing (m/s): the velocity scale of the interface tests
+    (:meth:`cosim.master.master.CoSimulation.criterion`) and of the master's
+    finite-difference velocity steps (:class:`cosim.master.jacobian.FiniteDifferences`).
+
+    Args: radial clearances C (m), shaft speeds ω (rad/s), the step h (s).
+    """
+    return np.asarray(clearances, dtype=float) * np.maximum(np.abs(speeds), 2.0 / h)
+
+
 class ScaledCriterion:
     """|Δu_i| ≤ tolerance · scale_i for every interface component.
 

@@ -46,6 +46,7 @@ from cosim.master.convergence import (
     QuadraticConvergence,
     ResidualCriterion,
     ScaledCriterion,
+    velocity_scales,
 )
 from cosim.master.coupling import Coupling
 from cosim.physics._jit import njit
@@ -223,7 +224,7 @@ class CoSimulation:
         tolerance·C moves v by tolerance·2C/h — a stricter velocity test would
         ask for more than the structure's own precision."""
         if h not in self._criteria:
-            vel = self.clearances * np.maximum(self.speeds, 2.0 / h)
+            vel = velocity_scales(self.clearances, self.speeds, h)
             scales = np.column_stack([self.clearances, self.clearances, vel, vel]).ravel()
             self._criteria[h] = ScaledCriterion(scales, self.tolerance)
         return self._criteria[h]
