@@ -23,6 +23,7 @@ import numpy as np
 
 from cosim.errors import CosimError, InputError, RunFailed
 from cosim.io.recorder import RunRecorder
+from cosim.io.ssp import load_system, read_fmu_description
 from cosim.master.convergence import PeriodicPredictor, velocity_scales
 from cosim.master.coupling import make_coupling
 from cosim.master.fmu_components import (
@@ -281,7 +282,7 @@ def instantiate(
     for key, value in (("speed", speed), ("torque", torque), ("unbalance", unbalance)):
         if value is not None:
             sparams[key] = value
-    structure_variables = {v.name for v in read_variables(comp[roles.structure].fmu)}
+    structure_variables = {v.name for v in comp[roles.structure].model_description.modelVariables}
     if film_model is not None and "film_model" in structure_variables:
         sparams["film_model"] = film_model
     # The structure stays in Initialization Mode: where it can, the master
@@ -297,12 +298,14 @@ def instantiate(
     static_forces = FMUStructure(structure).static_bearing_forces()
     bearings, ports, sources = [], [], []
     try:
+        swap_md = None if bearing_fmu is None else read_fmu_description(bearing_fmu, "bearing FMU")
         for b, name in enumerate(roles.bearings):
             path = bearing_fmu or comp[name].fmu
             params = dict(comp[name].parameters)
             if bearing_fmu is not None:  # the swapped FMU runs at the shaft's speed
                 params.pop("omega", None)
-            variables = {v.name: v for v in read_variables(path)}
+            md = swap_md or comp[name].model_description
+            variables = {v.name: v for v in md.modelVariables}
             params, source = _omega(
                 spec, roles, b, variables, params, speeds[b], bearing_fmu is not None,
                 speed is not None, get,
@@ -362,18 +365,15 @@ def monolithic_setup(system: Path, bearing: str | None = None):
     (finite for FiniteJournalBearing, short for the others, whose linear FMU
     linearises the short bearing), as the cosim engine runs it.
     """
-    from fmpy import read_model_description
-
     from cosim.fmi.ports import FINITE_TABLE_OPTIONS
     from cosim.fmi.system import system_parameters
-    from cosim.io.ssp import load_system
 
     spec = load_system(system)
     roles = identify_roles(spec)
     params = system_parameters(dict(spec.components[roles.structure].parameters))
     if bearing is None:
         kinds = {
-            BEARING_KINDS.get(read_model_description(str(spec.components[n].fmu)).modelName)
+            BEARING_KINDS.get(spec.components[n].model_description.modelName)
             for n in roles.bearings
         }
         if len(kinds) != 1 or None in kinds:
@@ -405,17 +405,10 @@ def structure_parameters(system: Path, film_model: str | None = None) -> SystemP
     with ``film_model`` ("short" / "finite") when given: what a run's plots need
     (clearances, speed, revolution window) for a user's system."""
     from cosim.fmi.system import system_parameters
-    from cosim.io.ssp import load_system
 
     spec = load_system(system)
     params = system_parameters(dict(spec.components[identify_roles(spec).structure].parameters))
     return params if film_model is None else params.with_(film_model=film_model)
-
-
-def read_variables(path: Path):
-    from fmpy import read_model_description
-
-    return read_model_description(str(path)).modelVariables
 
 
 def simulate(
@@ -452,7 +445,6 @@ def simulate(
         The summary dict. A failure keeps the accepted steps on disk and
         records ``"status": "failed"``; the error is raised again.
     """
-    from cosim.io.ssp import load_system
     from cosim.io.ssp_pack import paper_system_path
 
     if periods < 1:
