@@ -30,7 +30,7 @@ from pythonfmu.enums import Fmi2Status  # noqa: E402
 
 from cosim.errors import CosimError  # noqa: E402
 from cosim.fmi.bearing_slave import BearingSlave  # noqa: E402
-from cosim.fmi.ports import attitude_angle, invalid_output_values, non_finite_inputs  # noqa: E402
+from cosim.fmi.ports import bearing_output_values, non_finite_inputs  # noqa: E402
 from cosim.physics.bearing import JournalBearing, static_equilibrium  # noqa: E402
 from cosim.physics.dynamics import BearingLinearisation  # noqa: E402
 
@@ -116,17 +116,14 @@ class LinearJournalBearing(BearingSlave):
             raise
         bad = non_finite_inputs(self.instance_name, x=x, y=y, vx=vx, vy=vy)
         if bad:
-            self.log(bad, Fmi2Status.error)
-            self._out = invalid_output_values(bearing, x, y, vx, vy)
-            return self._out
+            return self._nan_outputs(bad, bearing, x, y, vx, vy)
         f, k, c = (a[0] for a in model.evaluate(np.array([[x, y]]), np.array([[vx, vy]]), 0.0))
         eps = math.hypot(x, y) / bearing.clearance
-        fx, fy = float(f[0]), float(f[1])
-        self._out = [
-            fx, fy, *k.ravel().tolist(), *c.ravel().tolist(),
-            eps, attitude_angle(fx, fy, x, y), bearing.clearance * (1.0 - eps),
-            float(st.film.p_max), x, y, vx, vy,
-        ]  # fmt: skip
+        film = (
+            float(f[0]), float(f[1]), *k.ravel().tolist(), *c.ravel().tolist(),
+            eps, bearing.clearance * (1.0 - eps), float(st.film.p_max),
+        )  # fmt: skip
+        self._out = bearing_output_values(film, x, y, vx, vy)
         return self._out
 
     def exit_initialization_mode(self) -> None:

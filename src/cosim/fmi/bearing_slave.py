@@ -195,6 +195,13 @@ class BearingSlave(Fmi2Slave):
             value = static.x0 if name == "x" else static.y0
         return value
 
+    def _nan_outputs(self, message: str, bearing: JournalBearing, x, y, vx, vy) -> list[float]:
+        """Log ``message`` (error) and answer NaN forces and tangents at the journal
+        state (:func:`~cosim.fmi.ports.invalid_output_values`), stored in ``_out``."""
+        self.log(message, Fmi2Status.error)
+        self._out = invalid_output_values(bearing, x, y, vx, vy)
+        return self._out
+
     # -- FMI calls ---------------------------------------------------------------
 
     def exit_initialization_mode(self) -> None:
@@ -287,15 +294,12 @@ class FilmBearingSlave(BearingSlave):
         try:
             bad = non_finite_inputs(self.instance_name, x=x, y=y, vx=vx, vy=vy, omega=omega)
             if bad:
-                self.log(bad, Fmi2Status.error)
-                self._out = invalid_output_values(self._journal_bearing(), x, y, vx, vy)
-                return self._out
+                return self._nan_outputs(bad, self._journal_bearing(), x, y, vx, vy)
             film = self._film(x, y, vx, vy, omega)
         except BearingContactError as err:
             # outside the film model's range: say so and answer NaN rather than raise
-            self.log(f"{self.instance_name}: {err}; outputs are NaN", Fmi2Status.error)
-            self._out = invalid_output_values(self._journal_bearing(), x, y, vx, vy)
-            return self._out
+            message = f"{self.instance_name}: {err}; outputs are NaN"
+            return self._nan_outputs(message, self._journal_bearing(), x, y, vx, vy)
         except CosimError as err:
             self.log(f"{self.instance_name}: {err}", Fmi2Status.error)
             raise
