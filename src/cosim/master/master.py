@@ -46,6 +46,7 @@ from cosim.master.convergence import (
     QuadraticConvergence,
     ResidualCriterion,
     ScaledCriterion,
+    velocity_scales,
 )
 from cosim.master.coupling import Coupling
 from cosim.physics._jit import njit
@@ -160,7 +161,7 @@ class CoSimulation:
     def _bind_bearings(self) -> None:
         """One no-argument evaluation per bearing, reading the master's row of
         motion and writing its row of outputs: the component's own ``bind``
-        (FMUs: no copies), else a wrapper of its ``evaluate``."""
+        (an FMU's tangent outputs: no copies), else a wrapper of its ``evaluate``."""
         self._u_rows = np.zeros((N_BEARINGS, 4))
         self._eval_rows = np.zeros((N_BEARINGS, len(EVALUATION_FIELDS)))
         self._bound = [
@@ -223,7 +224,7 @@ class CoSimulation:
         tolerance·C moves v by tolerance·2C/h — a stricter velocity test would
         ask for more than the structure's own precision."""
         if h not in self._criteria:
-            vel = self.clearances * np.maximum(self.speeds, 2.0 / h)
+            vel = velocity_scales(self.clearances, self.speeds, h)
             scales = np.column_stack([self.clearances, self.clearances, vel, vel]).ravel()
             self._criteria[h] = ScaledCriterion(scales, self.tolerance)
         return self._criteria[h]
