@@ -35,8 +35,17 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.analysis.observations import CLOSE, FAR, _paired, pct
-from cosim.analysis.sweep_plots import plot_vs_speed, select
+from cosim.analysis.observations import (
+    CLOSE,
+    gap_stats,
+    grade,
+    median_or_nan,
+    paired,
+    pct,
+    speed_split,
+    worst,
+)
+from cosim.analysis.sweep_plots import at_speeds, plot_vs_speed, same, select
 
 SHORT, FINITE = "nonlinear", "finite"
 LABELS = {SHORT: "short", FINITE: "finite"}
@@ -96,14 +105,6 @@ def _with_film_thickness(rows: Sequence[dict]) -> list[dict]:
     ]
 
 
-def _close(a: float, b: float) -> bool:
-    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-15)
-
-
-def _med(x: np.ndarray) -> float:
-    return float(np.median(x)) if x.size else math.nan
-
-
 def film_gap(rows: Sequence[dict], quantity: str, split: float, **fixed) -> dict:
     """Short vs finite relative gap of one quantity over speed.
 
@@ -118,17 +119,13 @@ def film_gap(rows: Sequence[dict], quantity: str, split: float, **fixed) -> dict
         gap at speeds ≤ / > split; ``max_speed``: where the max is (rad/s);
         ``n``: speeds where both ran} — NaN where nothing could be compared.
     """
-    s, fin, short = _paired(list(rows), quantity, models=(FINITE, SHORT), **fixed)
+    s, fin, short = paired(list(rows), quantity, models=(FINITE, SHORT), **fixed)
     signed = (short - fin) / np.maximum(np.abs(fin), 1e-300)
     gap = np.abs(signed)
     return {
-        "median": _med(gap),
-        "signed": _med(signed),
-        "low": _med(gap[s <= split]),
-        "high": _med(gap[s > split]),
-        "max": float(gap.max()) if gap.size else math.nan,
+        **gap_stats(s, gap, split),
+        "signed": median_or_nan(signed),
         "max_speed": float(s[int(np.argmax(gap))]) if gap.size else math.nan,
-        "n": int(s.size),
     }
 
 
@@ -154,9 +151,9 @@ def measure_films(
     Returns:
         {figure id (:data:`FIGURES`): {value of the varied parameter: :func:`film_gap`}}.
     """
-    keep = [r for r in rows if any(_close(r["speed"], s) for s in speeds)]
-    keep = _with_film_thickness(select(keep, engine=engine, viscosity=viscosity, l_over_d=l_over_d))
-    split = float(np.median(np.asarray(speeds, float)))
+    keep = select(at_speeds(rows, speeds), engine=engine, viscosity=viscosity, l_over_d=l_over_d)
+    keep = _with_film_thickness(keep)
+    split = speed_split(speeds)
     out: dict = {}
     for fig in FIGURES:
         values = torques if fig.vary == "torque" else unbalances
@@ -170,10 +167,9 @@ def measure_films(
 
 
 def importance(x: float) -> str:
-    """How much the short-bearing assumption matters for a gap (module docstring)."""
-    if not np.isfinite(x):
-        return "no data"
-    return NEGLIGIBLE if x <= CLOSE else MODERATE if x <= FAR else LARGE
+    """How much the short-bearing assumption matters for a gap (module docstring): the
+    thresholds of a "close" claim (:func:`cosim.analysis.observations.grade`)."""
+    return grade(x, (NEGLIGIBLE, MODERATE, LARGE))
 
 
 def where(low: float, high: float) -> str:
@@ -243,7 +239,7 @@ def linear_worst(obs: dict, torques: Sequence[float], unbalances: Sequence[float
         else:
             values = torques if fig.vary == "torque" else unbalances
             meds = [obs["p2p_gap"][(fig.vary, v, key)]["median"] for v in values]
-        out[fig.fid] = max(meds) if meds and all(np.isfinite(meds)) else math.nan
+        out[fig.fid] = worst(meds)
     return out
 
 
@@ -297,7 +293,7 @@ def findings(
                 f"({_case(fig, s['at'])}; {sign}{loc}): **{s['importance']}**"
             )
         out.append(f"{head}: " + "; ".join(parts) + ".")
-        if _close(ld, paper_l_over_d):
+        if same(ld, paper_l_over_d):
             smaller = [f for f in FIGURES if sm[f.fid]["than_linear"] == "smaller"]
             larger = [f for f in FIGURES if sm[f.fid]["than_linear"] == "larger"]
             if smaller or larger:
@@ -367,8 +363,8 @@ def plot_film_figures(
     viscosity: float,
 ) -> dict[str, Path]:
     """Figs. 6–9 short vs finite at one L/D: {``fig06_films_ld0.2`` …: path}."""
-    grid_rows = [r for r in rows if any(_close(r["speed"], s) for s in speeds)]
-    grid_rows = select(grid_rows, engine=engine, viscosity=viscosity, l_over_d=l_over_d)
+    grid_rows = select(at_speeds(rows, speeds), engine=engine, viscosity=viscosity,
+                       l_over_d=l_over_d)  # fmt: skip
     figs = {}
     for fig in (f for f in FIGURES if f.plot):
         fixed = {"unbalance": unbalance_ref} if fig.vary == "torque" else {"torque": torque_ref}

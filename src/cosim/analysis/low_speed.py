@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.analysis.sweep_plots import select
 from cosim.physics.gear import MeshModel, ToothDeviations
 from cosim.physics.structure import SystemParameters, with_viscosity
 from cosim.sweep import SweepPoint, load_sweep, run_sweep
@@ -126,13 +127,7 @@ def measure_low_speed(out_dir: Path, plan: LowSpeedPlan, viscosity: float) -> di
         rows = load_sweep(path) if path.exists() else []
         r = {}
         for s in plan.speeds:
-            match = [
-                x
-                for x in rows
-                if math.isclose(x["speed"], s)
-                and math.isclose(x["viscosity"], viscosity, rel_tol=1e-9)
-            ]
-            ok = [x for x in match if x["status"] == "ok"]
+            ok = [x for x in select(rows, speed=s, viscosity=viscosity) if x["status"] == "ok"]
             r[s] = ok[0]["dynamic_factor"] if ok else math.nan
         out[name] = {
             "description": desc,

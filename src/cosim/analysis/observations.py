@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.analysis.sweep_plots import curve, select
+from cosim.analysis.sweep_plots import at_speeds, curve, same, select
 
 CLOSE = 0.05
 FAR = 0.15
@@ -61,15 +61,12 @@ class Verdict:
     evidence: str
 
 
-def _close(a: float, b: float) -> bool:
-    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-15)
-
-
 def _rel(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.abs(a - b) / np.maximum(np.abs(a), 1e-300)
 
 
-def _median(x: np.ndarray) -> float:
+def median_or_nan(x: np.ndarray) -> float:
+    """The median of x, NaN when x is empty."""
     return float(np.median(x)) if x.size else math.nan
 
 
@@ -82,7 +79,7 @@ def pct(x: float) -> str:
     return "n/a" if not np.isfinite(x) else f"{100 * x:.1f} %"
 
 
-def _paired(
+def paired(
     rows: list[dict], quantity: str, models: Sequence[str] = BEARINGS, **fixed
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(speeds, first model, second model) where both ran (default nonlinear, linear)."""
@@ -95,17 +92,27 @@ def _paired(
     return np.array(common)[ok], a[ok], b[ok]
 
 
+def speed_split(speeds: Sequence[float]) -> float:
+    """The speed (rad/s) between the lower and the upper half of a speed grid: its median."""
+    return float(np.median(np.asarray(speeds, float)))
+
+
+def gap_stats(speeds: np.ndarray, rel: np.ndarray, split: float) -> dict:
+    """A relative difference over speed summarised: {``median``, ``max``, ``n`` (speeds),
+    ``low``, ``high`` (median over the speeds ≤ / > ``split``)}, NaN where empty."""
+    return {
+        "median": median_or_nan(rel),
+        "max": _max(rel),
+        "n": int(speeds.size),
+        "low": median_or_nan(rel[speeds <= split]),
+        "high": median_or_nan(rel[speeds > split]),
+    }
+
+
 def _gap(rows: list[dict], quantity: str, split: float, **fixed) -> dict:
     """Linear vs non-linear relative difference of a quantity over speed."""
-    s, a, b = _paired(rows, quantity, **fixed)
-    rel = _rel(a, b)
-    return {
-        "median": _median(rel),
-        "max": _max(rel),
-        "n": int(s.size),
-        "low": _median(rel[s <= split]),
-        "high": _median(rel[s > split]),
-    }
+    s, a, b = paired(rows, quantity, **fixed)
+    return gap_stats(s, _rel(a, b), split)
 
 
 def measure(
@@ -140,12 +147,12 @@ def measure(
         ``failed``: (failed runs, runs); ``R_peak``: (speed of the max R,
         max R) of the non-linear model at torque_ref, unbalance_ref.
     """
-    keep = [r for r in rows if any(_close(r["speed"], s) for s in speeds)]
+    keep = at_speeds(rows, speeds)
     if engine is not None:
         keep = select(keep, engine=engine)
     if viscosity is not None:
         keep = select(keep, viscosity=viscosity)
-    split = float(np.median(np.asarray(speeds, float)))
+    split = speed_split(speeds)
     u0, t0 = unbalance_ref, torque_ref
     obs: dict = {
         "R_gap": {},
@@ -190,7 +197,7 @@ def measure(
         sp0, v0, _ = curve(select(keep, torque=t0, unbalance=u0, bearing=bearing), "dynamic_factor")
         ref = {s: x for s, x in zip(sp0, v0, strict=True) if np.isfinite(x)}
         for u in unbalances:
-            if _close(u, u0):
+            if same(u, u0):
                 continue
             sp, v, _ = curve(
                 select(keep, torque=t0, unbalance=u, bearing=bearing), "dynamic_factor"
@@ -199,7 +206,7 @@ def measure(
             r0, r1 = np.array(pairs).T if pairs else (np.array([]), np.array([]))
             rel = _rel(r0, r1)
             obs["R_change_u"][(bearing, u)] = {
-                "median": _median(rel),
+                "median": median_or_nan(rel),
                 "max": _max(rel),
                 "n": len(pairs),
             }
@@ -217,11 +224,23 @@ def measure(
 # ---------------------------------------------------------------- verdict rules
 
 
-def closeness(x: float) -> str:
-    """Verdict of a "close" claim from a relative difference (see the module docstring)."""
+def grade(
+    x: float,
+    labels: tuple[str, str, str] = (AGREES, PARTLY, DIFFERS),
+    limits: tuple[float, float] = (CLOSE, FAR),
+) -> str:
+    """``labels[0]`` when x ≤ ``limits[0]``, ``labels[1]`` when x ≤ ``limits[1]``, else
+    ``labels[2]``; "no data" when x is not finite. The one rule of every "how far
+    apart" verdict: the "close" claims here, the short-vs-finite importance
+    (:func:`cosim.analysis.film_comparison.importance`)."""
     if not np.isfinite(x):
         return NO_DATA
-    return AGREES if x <= CLOSE else PARTLY if x <= FAR else DIFFERS
+    return labels[0] if x <= limits[0] else labels[1] if x <= limits[1] else labels[2]
+
+
+def closeness(x: float) -> str:
+    """Verdict of a "close" claim from a relative difference (see the module docstring)."""
+    return grade(x)
 
 
 def trend(values: Sequence[float], rising: bool) -> str:
@@ -243,7 +262,8 @@ def _count(n_ok: int, n: int) -> str:
     return AGREES if n_ok == n else PARTLY if n_ok > 0 else DIFFERS
 
 
-def _worst(values: Sequence[float]) -> float:
+def worst(values: Sequence[float]) -> float:
+    """The largest of ``values``, NaN when there is none or one is not finite."""
     v = [x for x in values if np.isfinite(x)]
     return max(v) if v and len(v) == len(values) else math.nan
 
@@ -323,7 +343,7 @@ def verdicts(
             "R_close",
             "§3-2, Fig. 6",
             "R of the linear and non-linear theories very close",
-            closeness(_worst(meds)),
+            closeness(worst(meds)),
             f"median |ΔR|/R for C = {', '.join(ts)} N·m: {', '.join(map(pct, meds))}",
         )
     )
@@ -333,7 +353,7 @@ def verdicts(
     if mesh_mode_hz and np.isfinite(speed):
         critical = 2 * math.pi * mesh_mode_hz / teeth_pinion
         off = abs(speed / critical - 1)
-        v = AGREES if off <= CRITICAL_SPAN else PARTLY if off <= 2 * CRITICAL_SPAN else DIFFERS
+        v = grade(off, limits=(CRITICAL_SPAN, 2 * CRITICAL_SPAN))
         ev = (
             f"max R = {r_max:.2f} at {speed:g} rad/s; mesh frequency = mesh mode "
             f"({mesh_mode_hz:.0f} Hz) at {critical:.0f} rad/s"
@@ -376,7 +396,7 @@ def verdicts(
             "b1_close",
             "§3-2, Fig. 7",
             "bearing 1 (pinion shaft) forces of both theories very similar",
-            closeness(_worst(b1)),
+            closeness(worst(b1)),
             f"median |Δp2p|/p2p for C = {', '.join(ts)} N·m: {', '.join(map(pct, b1))}",
         )
     )
@@ -449,7 +469,7 @@ def verdicts(
             "R_unbalance",
             "§3-2, Fig. 10; conclusion iii",
             "tooth loads little sensitive to the unbalance",
-            closeness(_worst(change)) if change else NO_DATA,
+            closeness(worst(change)) if change else NO_DATA,
             "median |ΔR|/R against m·e = ref: "
             + ", ".join(f"{n} {pct(c)}" for n, c in zip(names, change, strict=True)),
         )
@@ -460,7 +480,7 @@ def verdicts(
             "R_close_unbalance",
             "§3-2, Fig. 10",
             "R of both theories very close whatever the unbalance",
-            closeness(_worst(ru)),
+            closeness(worst(ru)),
             f"median |ΔR|/R for m·e = {', '.join(us)} mm: {', '.join(map(pct, ru))}",
         )
     )
@@ -504,7 +524,13 @@ __all__ = [
     "verdicts",
     "score",
     "closeness",
+    "grade",
     "trend",
+    "paired",
+    "gap_stats",
+    "speed_split",
+    "worst",
+    "median_or_nan",
     "pct",
     "mesh_mode_frequency",
     "CLOSE",

@@ -15,7 +15,6 @@ paper measured on this model and a verdict computed from the data
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,7 +39,13 @@ from cosim.analysis.observations import (  # noqa: E402
     score,
     verdicts,
 )
-from cosim.analysis.sweep_plots import plot_orbits, plot_vs_speed, select  # noqa: E402
+from cosim.analysis.sweep_plots import (  # noqa: E402
+    at_speeds,
+    plot_orbits,
+    plot_vs_speed,
+    same,
+    select,
+)
 from cosim.io.results import read_results, write_json_atomic  # noqa: E402
 from cosim.physics.structure import (  # noqa: E402
     DEFAULT_VISCOSITY,
@@ -120,49 +125,41 @@ class PaperPlan:
             **changes,
         )
 
-    def _family(self, speeds, viscosity: float) -> list[SweepPoint]:
-        pts = []
-        for bearing in ("nonlinear", "linear"):
-            for t in self.torques:
-                pts += [
-                    SweepPoint(
-                        s, t, self.unbalance_ref, bearing, self.engine, self.periods, viscosity
-                    )
-                    for s in speeds
-                ]
-            for u in self.unbalances:
-                pts += [
-                    SweepPoint(s, self.torque_ref, u, bearing, self.engine, self.periods, viscosity)
-                    for s in speeds
-                ]
-            pts.append(self.reference(bearing, viscosity=viscosity))
+    def _curves(
+        self, bearing: str, speeds, viscosity: float, l_over_d: float = PAPER_L_OVER_D
+    ) -> list[SweepPoint]:
+        """One bearing model's points of Figs. 6–10 at ``speeds``: the torques at
+        m·e = unbalance_ref, the unbalances at torque_ref, then the reference point."""
+        cases = [(t, self.unbalance_ref) for t in self.torques]
+        cases += [(self.torque_ref, u) for u in self.unbalances]
+        pts = [
+            SweepPoint(s, t, u, bearing, self.engine, self.periods, viscosity, l_over_d)
+            for t, u in cases
+            for s in speeds
+        ]
+        pts.append(self.reference(bearing, viscosity=viscosity, l_over_d=l_over_d))
         return pts
+
+    def _family(self, speeds, viscosity: float) -> list[SweepPoint]:
+        return [p for b in ("nonlinear", "linear") for p in self._curves(b, speeds, viscosity)]
 
     def film_points(self, l_over_d: float, bearing: str) -> list[SweepPoint]:
         """The points of Figs. 6–9 with one bearing model at one L/D (the short-vs-finite
         comparison), the reference point included."""
-        cases = [(t, self.unbalance_ref) for t in self.torques]
-        cases += [(self.torque_ref, u) for u in self.unbalances]
-        pts = [
-            SweepPoint(s, t, u, bearing, self.engine, self.periods, self.viscosity, l_over_d)
-            for t, u in cases
-            for s in self.speeds
-        ]
-        pts.append(self.reference(bearing, l_over_d=l_over_d))
-        return list(dict.fromkeys(pts))
+        return list(dict.fromkeys(self._curves(bearing, self.speeds, self.viscosity, l_over_d)))
 
     def _film_comparison(self) -> list[SweepPoint]:
         pts = []
         for ld in self.film_l_over_d:
             pts += self.film_points(ld, "finite")
-            if not _close(ld, PAPER_L_OVER_D):  # at the paper's L/D the figures' sweep has them
+            if not same(ld, PAPER_L_OVER_D):  # at the paper's L/D the figures' sweep has them
                 pts += self.film_points(ld, "nonlinear")
         if (
             self.film_l_over_d
             and self.cosim_check
             and self.engine != "cosim"
-            and _close(self.viscosity, DEFAULT_VISCOSITY)
-            and any(_close(ld, PAPER_L_OVER_D) for ld in self.film_l_over_d)
+            and same(self.viscosity, DEFAULT_VISCOSITY)
+            and any(same(ld, PAPER_L_OVER_D) for ld in self.film_l_over_d)
         ):
             pts.append(self.reference("finite", "cosim"))  # through paper_finite.ssp
         return pts
@@ -172,11 +169,7 @@ class PaperPlan:
         short-vs-finite comparison."""
         pts = self._family(self.speeds, self.viscosity)
         # the FMU system carries the default viscosity: the cross-check runs at it only
-        if (
-            self.cosim_check
-            and self.engine != "cosim"
-            and _close(self.viscosity, DEFAULT_VISCOSITY)
-        ):
+        if self.cosim_check and self.engine != "cosim" and same(self.viscosity, DEFAULT_VISCOSITY):
             pts.append(self.reference("nonlinear", "cosim"))
         for mu in self.study_viscosities:
             pts += self._family(self.study_speeds, mu)
@@ -186,8 +179,8 @@ class PaperPlan:
         return sorted(
             dict.fromkeys(pts),
             key=lambda p: (
-                not _close(p.viscosity, self.viscosity),
-                p.bearing == "finite" or not _close(p.l_over_d, PAPER_L_OVER_D),
+                not same(p.viscosity, self.viscosity),
+                _compares_films(p.bearing, p.l_over_d),
                 not self.keep(p),
                 _level(p.speed),
             ),
@@ -221,19 +214,25 @@ class PaperPlan:
     def keep(self, p: SweepPoint) -> bool:
         """Keep the full results of the reference points (every viscosity)."""
         return (
-            _close(p.speed, self.speed_ref)
-            and _close(p.torque, self.torque_ref)
-            and _close(p.unbalance, self.unbalance_ref)
+            same(p.speed, self.speed_ref)
+            and same(p.torque, self.torque_ref)
+            and same(p.unbalance, self.unbalance_ref)
         )
 
     def trace(self, p: SweepPoint) -> bool:
         """Store traces for the orbit figures (reference torque, orbit speeds, the
         figures' viscosity)."""
         return (
-            _close(p.torque, self.torque_ref)
-            and _close(p.viscosity, self.viscosity)
-            and any(_close(p.speed, s) for s in self.orbit_speeds)
+            same(p.torque, self.torque_ref)
+            and same(p.viscosity, self.viscosity)
+            and any(same(p.speed, s) for s in self.orbit_speeds)
         )
+
+
+def _compares_films(bearing: str, l_over_d: float) -> bool:
+    """A point of the short-vs-finite comparison rather than of the paper's figures:
+    a finite bearing, or any bearing away from the paper's L/D."""
+    return bearing == "finite" or not same(l_over_d, PAPER_L_OVER_D)
 
 
 def _level(speed: float) -> int:
@@ -242,10 +241,6 @@ def _level(speed: float) -> int:
         if abs(speed / step - round(speed / step)) < 1e-9:
             return level
     return 3
-
-
-def _close(a: float, b: float) -> bool:
-    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-15)
 
 
 def run_paper(
@@ -484,8 +479,7 @@ def plot_figures(out_dir: Path, rows: list[dict], plan: PaperPlan) -> dict[str, 
         "fig10": ("dynamic_factor", "unbalance", dict(torque=t0),
                   f"Fig. 10 — R vs pinion speed, several unbalances (C = {t0:g} N·m)"),
     }  # fmt: skip
-    grid_rows = [r for r in rows if any(_close(r["speed"], s) for s in plan.speeds)
-                 and _close(r["viscosity"], plan.viscosity)]  # fmt: skip
+    grid_rows = select(at_speeds(rows, plan.speeds), viscosity=plan.viscosity)
     figs: dict[str, Path] = {}
     for fid, (q, vary, fixed, title) in specs.items():
         p = plot_vs_speed(grid_rows, q, vary, out_dir / f"{fid}.png", title, engine=e, **fixed)
@@ -627,11 +621,7 @@ def _viscosity_section(out_dir: Path, rows: list[dict], plan: PaperPlan) -> tupl
             + " |"
         )
     study_rows = {
-        mu: [
-            r
-            for r in select(rows, viscosity=mu, engine=plan.engine)
-            if any(_close(r["speed"], s) for s in plan.study_speeds)
-        ]
+        mu: at_speeds(select(rows, viscosity=mu, engine=plan.engine), plan.study_speeds)
         for mu in mus
     }
     L.append(
@@ -713,7 +703,7 @@ def _film_section(out_dir: Path, rows: list[dict], plan: PaperPlan, obs: dict) -
         gaps = fc.measure_films(rows, plan.speeds, plan.torques, plan.unbalances,
                                 plan.torque_ref, plan.unbalance_ref, plan.engine,
                                 plan.viscosity, ld)  # fmt: skip
-        summaries[ld] = fc.summarize(gaps, lin if _close(ld, PAPER_L_OVER_D) else None)
+        summaries[ld] = fc.summarize(gaps, lin if same(ld, PAPER_L_OVER_D) else None)
         ref = point_parameters(plan.reference(l_over_d=ld))
         static[ld] = {"short": static_eccentricities(ref),
                       "finite": static_eccentricities(ref.with_(film_model="finite"))}  # fmt: skip
@@ -786,10 +776,9 @@ def _film_section(out_dir: Path, rows: list[dict], plan: PaperPlan, obs: dict) -
 def _film_cost(rows: list[dict], plan: PaperPlan) -> str:
     """Median run time of the finite and short points of the comparison at the paper's
     L/D (same points, same sweep), from sweep.csv."""
-    grid = [r for r in rows if any(_close(r["speed"], s) for s in plan.speeds)
-            and r["status"] == "ok" and r["engine"] == plan.engine
-            and _close(r["viscosity"], plan.viscosity)
-            and _close(r["l_over_d"], PAPER_L_OVER_D)]  # fmt: skip
+    grid = [r for r in select(at_speeds(rows, plan.speeds), engine=plan.engine,
+                              viscosity=plan.viscosity, l_over_d=PAPER_L_OVER_D)
+            if r["status"] == "ok"]  # fmt: skip
     keys = {}
     for r in grid:
         keys.setdefault((r["speed"], r["torque"], r["unbalance"]), {})[r["bearing"]] = r
@@ -808,10 +797,7 @@ def _film_cost(rows: list[dict], plan: PaperPlan) -> str:
 def _film_engine_check(rows: list[dict], plan: PaperPlan) -> str:
     """The finite reference point through the FMUs (paper_finite.ssp) against the
     monolithic run."""
-    ref = select(rows, speed=plan.speed_ref, torque=plan.torque_ref,
-                 unbalance=plan.unbalance_ref, bearing="finite", viscosity=plan.viscosity,
-                 l_over_d=PAPER_L_OVER_D)  # fmt: skip
-    by = {r["engine"]: r for r in ref if r["status"] == "ok"}
+    by = _reference_by_engine(rows, plan, "finite")
     if not {"cosim", "monolithic"} <= set(by):
         return ""
     a, b = by["cosim"], by["monolithic"]
@@ -823,13 +809,18 @@ def _film_engine_check(rows: list[dict], plan: PaperPlan) -> str:
     )
 
 
+def _reference_by_engine(rows: list[dict], plan: PaperPlan, bearing: str) -> dict[str, dict]:
+    """{engine: row} of the reference point's runs that succeeded with ``bearing``, at the
+    figures' viscosity and the paper's L/D."""
+    ref = select(rows, speed=plan.speed_ref, torque=plan.torque_ref,
+                 unbalance=plan.unbalance_ref, bearing=bearing, viscosity=plan.viscosity,
+                 l_over_d=PAPER_L_OVER_D)  # fmt: skip
+    return {r["engine"]: r for r in ref if r["status"] == "ok"}
+
+
 def _paper_rows(rows: list[dict]) -> list[dict]:
     """The rows of the paper's own figures: its bearings' L/D, short or linear films."""
-    return [
-        r
-        for r in rows
-        if r["bearing"] in ("nonlinear", "linear") and _close(r["l_over_d"], PAPER_L_OVER_D)
-    ]
+    return [r for r in rows if not _compares_films(r["bearing"], r["l_over_d"])]
 
 
 def _failed_summary(rows: list[dict]) -> list[str]:
@@ -838,7 +829,7 @@ def _failed_summary(rows: list[dict]) -> list[str]:
     for r in rows:
         if r["status"] != "ok":
             bearing = r["bearing"]
-            if not _close(r["l_over_d"], PAPER_L_OVER_D):
+            if not same(r["l_over_d"], PAPER_L_OVER_D):
                 bearing = f"{bearing} (L/D {r['l_over_d']:g})"
             key = (r["viscosity"], bearing, r["torque"], r["unbalance"])
             groups.setdefault(key, []).append(r)
@@ -872,7 +863,7 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
     main = [
         r
         for r in select(rows, viscosity=plan.viscosity)
-        if any(_close(r["speed"], s) for s in plan.speeds)
+        if any(same(r["speed"], s) for s in plan.speeds)
         or plan.keep(SweepPoint(r["speed"], r["torque"], r["unbalance"]))
     ]
     ok = [r for r in main if r["status"] == "ok"]
@@ -889,15 +880,8 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
         "interactions, linear vs non-linear bearing theories).\n"
     )
     add("## Run\n")
-    ref_rows = select(
-        rows,
-        speed=plan.speed_ref,
-        torque=plan.torque_ref,
-        unbalance=plan.unbalance_ref,
-        bearing="nonlinear",
-        viscosity=plan.viscosity,
-    )
-    cost = {r["engine"]: r["wall_time_s"] for r in ref_rows if r["status"] == "ok"}
+    by_engine = _reference_by_engine(rows, plan, "nonlinear")
+    cost = {engine: r["wall_time_s"] for engine, r in by_engine.items()}
     ratio = cost["cosim"] / cost["monolithic"] if {"cosim", "monolithic"} <= set(cost) else None
     why = ""
     if plan.engine == "monolithic":
@@ -919,8 +903,7 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
         film_rows = [
             r
             for r in all_rows
-            if (r["bearing"] == "finite" or not _close(r["l_over_d"], PAPER_L_OVER_D))
-            and _close(r["viscosity"], plan.viscosity)
+            if _compares_films(r["bearing"], r["l_over_d"]) and same(r["viscosity"], plan.viscosity)
         ]
         n_ok = sum(r["status"] == "ok" for r in film_rows)
         add(
@@ -1103,7 +1086,6 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
         L.extend(low_speed.report_lines(out_dir, plan.low_speed, plan.viscosity))
 
     add("## Engine cross-check at the reference point\n")
-    by_engine = {r["engine"]: r for r in ref_rows if r["status"] == "ok"}
     if len(by_engine) > 1:
         add("| engine | R | p2p F1 (N) | p2p F3 (N) | ε_max 1 | wall time (s) |")
         add("|---|---|---|---|---|---|")

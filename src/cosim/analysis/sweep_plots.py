@@ -41,7 +41,9 @@ def _vary_value(name: str, v: float) -> float:
     return v * 1e3 if name == "unbalance" else v
 
 
-def _same(a: float, b: float) -> bool:
+def same(a: float, b: float) -> bool:
+    """Two sweep values (speeds, torques, L/D ...) equal: sweep.csv keeps 10 significant
+    digits, so they are compared with a relative tolerance of 1e-9."""
     return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-15)
 
 
@@ -54,10 +56,15 @@ def select(rows: Sequence[dict], **fixed) -> list[dict]:
             if isinstance(v, str):
                 ok &= r[k] == v
             else:
-                ok &= _same(r[k], float(v))
+                ok &= same(r[k], float(v))
         if ok:
             out.append(r)
     return out
+
+
+def at_speeds(rows: Sequence[dict], speeds: Sequence[float]) -> list[dict]:
+    """The rows at one of ``speeds`` (rad/s, compared as :func:`same`)."""
+    return [r for r in rows if any(same(r["speed"], s) for s in speeds)]
 
 
 def curve(rows: Sequence[dict], quantity: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -160,7 +167,7 @@ def plot_orbits(
     """
     rows = [r for r in select(rows, **fixed) if r.get("trace") and r["status"] == "ok"]
     if speeds is not None:
-        rows = [r for r in rows if any(_same(r["speed"], s) for s in speeds)]
+        rows = at_speeds(rows, speeds)
     if not rows:
         return None
     if clearances_um is None:
@@ -283,4 +290,14 @@ def plot_sweep(out_dir: Path) -> list[Path]:
     return [p for p in paths if p is not None]
 
 
-__all__ = ["plot_sweep", "plot_vs_speed", "plot_orbits", "select", "curve", "MODELS", "STYLE"]
+__all__ = [
+    "plot_sweep",
+    "plot_vs_speed",
+    "plot_orbits",
+    "select",
+    "same",
+    "at_speeds",
+    "curve",
+    "MODELS",
+    "STYLE",
+]
