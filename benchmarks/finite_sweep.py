@@ -30,7 +30,7 @@ import time
 from pathlib import Path
 
 from cosim.analysis.paper import PaperPlan
-from cosim.sweep import KEY_COLUMNS, SweepFile, load_sweep, read_sweep_rows, run_sweep
+from cosim.sweep import SweepFile, load_sweep, run_sweep
 
 
 class LoadSampler:
@@ -76,10 +76,7 @@ def main() -> int:
             outcome = run_sweep(points, args.out, workers=args.workers, keep_results=plan.keep,
                                 traces=plan.trace)  # fmt: skip
             wall = time.perf_counter() - t0
-        keys = {p.key() for p in points}
-        path = args.out / "sweep.csv"
-        rows = [num for raw, num in zip(read_sweep_rows(path), load_sweep(path), strict=True)
-                if tuple(raw[k] for k in KEY_COLUMNS) in keys]  # fmt: skip
+        rows = load_sweep(args.out / "sweep.csv", keys={p.key() for p in points})
         runs = [r["wall_time_s"] for r in rows]
         result[model] = {
             "points": outcome.total, "ran": outcome.ran, "failed": outcome.failed,

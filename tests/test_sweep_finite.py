@@ -169,6 +169,8 @@ def test_a_sweep_csv_from_before_the_l_over_d_column_is_upgraded_not_refused(tmp
         w.writerow({**old_key, "speed": "800", "status": "failed", "reason": "wall"})
     # read before any sweep opens it (cosim.analysis.paper.write_report on an old folder)
     assert [r["l_over_d"] for r in load_sweep(path)] == [0.2, 0.2]
+    # the rows of given points, found by their keys with the upgraded l_over_d
+    assert [r["speed"] for r in load_sweep(path, keys={point.key()})] == [700.0]
     sweep = SweepFile(path)
     assert point.key() in sweep.done
     assert SweepPoint(800, 200, 0.5e-3, "nonlinear", "monolithic", 4).key() in sweep.failed

@@ -46,7 +46,6 @@ BEARINGS = ("nonlinear", "linear", "finite")
 #: ``l_over_d`` are :func:`~cosim.physics.structure.l_over_d_variant` systems
 PAPER_L_OVER_D = 0.2
 N_BEARINGS = 4
-TRACE_BEARINGS = (1, 3)
 TRACE_QUANTITIES = ("x", "y", "Fx", "Fy")
 SCHEDULER_TIMEOUT = "20s"  # to connect to an existing scheduler
 #: the largest L/D a sweep takes: the finite bearing's tables are validated up to 1
@@ -155,6 +154,10 @@ class SweepPoint:
             _fmt(self.l_over_d),
         )  # fmt: skip
 
+    def key_fields(self) -> dict[str, str]:
+        """The point's sweep.csv row as far as its key goes ({key column: value})."""
+        return dict(zip(KEY_COLUMNS, self.key(), strict=True))
+
     def label(self) -> str:
         """A file-name-safe name, e.g. ``w700_T200_u0.5mm_nonlinear_monolithic_p256_mu0.02``
         (``_ld0.5`` appended away from the paper's L/D)."""
@@ -163,6 +166,12 @@ class SweepPoint:
             f"w{_fmt(self.speed)}_T{_fmt(self.torque)}_u{_fmt(self.unbalance * 1e3)}mm_"
             f"{self.bearing}_{self.engine}_p{int(self.periods)}_mu{_fmt(self.viscosity)}{ld}"
         )
+
+
+def row_key(row: dict) -> tuple[str, ...]:
+    """The key of a sweep.csv row as read (:func:`read_sweep_rows`), or of a row about to be
+    written: what :meth:`SweepPoint.key` gives for its point."""
+    return tuple(str(row[k]) for k in KEY_COLUMNS)
 
 
 def _paper_l_over_d(value: float) -> bool:
@@ -320,7 +329,7 @@ def run_point(
     """
     t0 = time.perf_counter()
     out = Path(run_dir) if run_dir else Path(tempfile.mkdtemp(prefix="cosim-sweep-"))
-    row: dict = {k: v for k, v in zip(KEY_COLUMNS, point.key(), strict=True)}
+    row: dict = point.key_fields()
     try:
         try:
             # inside: a variant whose base bearing cannot carry its load fails the point only
@@ -403,7 +412,7 @@ class SweepFile:
                 "choose another --out folder"
             )
         for row in read_sweep_rows(self.path):
-            key = tuple(row[k] for k in KEY_COLUMNS)
+            key = row_key(row)
             self.done.add(key)
             if row["status"] != "ok":
                 self.failed.add(key)
@@ -422,9 +431,7 @@ class SweepFile:
 
     def drop(self, keys: set[tuple[str, ...]]) -> None:
         """Remove the rows of ``keys`` (to run them again), rewriting the file atomically."""
-        rows = [
-            r for r in read_sweep_rows(self.path) if tuple(r[k] for k in KEY_COLUMNS) not in keys
-        ]
+        rows = [r for r in read_sweep_rows(self.path) if row_key(r) not in keys]
         self._rewrite(rows)
         self.done -= keys
         self.failed -= keys
@@ -448,14 +455,14 @@ class SweepFile:
             if v is None or (isinstance(v, float) and not math.isfinite(v)):
                 values.append("")
             elif isinstance(v, float):
-                values.append(f"{v:.10g}")
+                values.append(_fmt(v))
             else:
                 values.append(str(v))
         with open(self.path, "a", newline="", encoding="utf-8") as f:
             csv.writer(f).writerow(values)
             f.flush()
             os.fsync(f.fileno())
-        self.done.add(tuple(str(row[k]) for k in KEY_COLUMNS))
+        self.done.add(row_key(row))
 
 
 def read_sweep_rows(path: Path) -> list[dict[str, str]]:
@@ -464,12 +471,17 @@ def read_sweep_rows(path: Path) -> list[dict[str, str]]:
         return [r for r in csv.DictReader(f) if r.get("reason") is not None]
 
 
-def load_sweep(path: Path) -> list[dict]:
+def load_sweep(path: Path, keys: set[tuple[str, ...]] | None = None) -> list[dict]:
     """The rows of a sweep.csv with numbers as floats (NaN where empty); a file from
-    before the columns of :data:`UPGRADES` reads as it would once upgraded."""
+    before the columns of :data:`UPGRADES` reads as it would once upgraded.
+
+    ``keys``: only the rows of these points (:meth:`SweepPoint.key`); None = every row.
+    """
     rows = []
     for r in read_sweep_rows(Path(path)):
         row: dict = {**UPGRADES, **r}
+        if keys is not None and row_key(row) not in keys:
+            continue
         for k in NUMERIC_COLUMNS:
             row[k] = float(row[k]) if row.get(k) else math.nan
         rows.append(row)
@@ -681,7 +693,7 @@ def run_sweep(
                     try:
                         row = fut.result()
                     except Exception as err:  # the worker died (KilledWorker, ...)
-                        row = dict(zip(KEY_COLUMNS, point.key(), strict=True))
+                        row = point.key_fields()
                         row.update(status="failed", reason=f"{type(err).__name__}: {err}")
                     data = row.pop("trace_data", None)
                     if data is not None:
@@ -716,6 +728,8 @@ __all__ = [
     "point_parameters",
     "load_sweep",
     "load_trace",
+    "read_sweep_rows",
+    "row_key",
     "CSV_COLUMNS",
     "KEY_COLUMNS",
     "BEARINGS",
