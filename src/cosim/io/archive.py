@@ -21,7 +21,9 @@ MAX_BYTES = 1 << 30
 MAX_ENTRIES = 10_000
 
 
-def _is_windows_absolute(name: str) -> bool:
+def is_windows_absolute(name: str) -> bool:
+    """A name Windows would read as absolute (a drive such as ``C:``, or a root): refused
+    as an entry name or a source on every platform."""
     win = PureWindowsPath(name)
     return bool(win.drive or win.root)
 
@@ -43,7 +45,7 @@ def check_entries(
         where = f"{archive}: entry {name!r}"
         if "\x00" in name or "\\" in name:
             raise InputError(f"{where}: a NUL or backslash in an entry name is not allowed")
-        if name.startswith("/") or _is_windows_absolute(name):
+        if name.startswith("/") or is_windows_absolute(name):
             raise InputError(f"{where}: absolute paths are not allowed in an {kind}")
         parts = PurePosixPath(name).parts
         if ".." in parts:

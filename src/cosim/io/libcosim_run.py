@@ -43,15 +43,6 @@ N_BEARINGS = 4
 JOURNAL_FIELDS = ("x", "y", "vx", "vy")
 
 
-def available() -> bool:
-    """True when libcosimpy (with its bundled libcosimc) can be imported."""
-    try:
-        import libcosimpy.CosimExecution  # noqa: F401
-    except (ImportError, OSError):
-        return False
-    return True
-
-
 @dataclass
 class LibcosimResult:
     """Journal motion at every communication point after t = 0.

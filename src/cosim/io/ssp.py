@@ -50,7 +50,7 @@ import tempfile
 import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path, PurePosixPath, PureWindowsPath
+from pathlib import Path, PurePosixPath
 from urllib.parse import unquote, urlsplit
 from xml.etree.ElementTree import Element, ParseError
 
@@ -59,7 +59,7 @@ from defusedxml.ElementTree import fromstring
 from fmpy.model_description import ModelDescription
 
 from cosim.errors import InputError
-from cosim.io.archive import MAX_BYTES, MAX_ENTRIES, safe_extract
+from cosim.io.archive import MAX_BYTES, MAX_ENTRIES, is_windows_absolute, safe_extract
 
 #: Name of the default SSD at the root of an SSP archive (SSP 1.0 §3).
 SSD_NAME = "SystemStructure.ssd"
@@ -175,11 +175,6 @@ def _parse_xml(data: bytes, label: str) -> Element:
         raise InputError(f"{label}: not well-formed XML: {err}") from None
 
 
-def _is_windows_absolute(name: str) -> bool:
-    win = PureWindowsPath(name)
-    return bool(win.drive or win.root)
-
-
 _TEMP_DIRS: list[str] = []
 
 
@@ -221,7 +216,7 @@ def _relative_source(source: str, label: str, what: str) -> str:
         or parts.fragment
         or parts.query
         or path.startswith("/")
-        or _is_windows_absolute(path)
+        or is_windows_absolute(path)
         or not path
     ):
         raise InputError(
