@@ -418,9 +418,7 @@ class SweepFile:
                 self.failed.add(key)
 
     def _upgrade(self) -> None:
-        with open(self.path, newline="", encoding="utf-8") as f:
-            rows = [{**UPGRADES, **r} for r in csv.DictReader(f) if r.get("reason") is not None]
-        self._rewrite(rows)
+        self._rewrite([{**UPGRADES, **r} for r in read_sweep_rows(self.path)])
 
     def _repair(self) -> None:
         data = self.path.read_bytes()
