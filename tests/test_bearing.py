@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import B1, OMEGA, rel, rot  # the paper's bearing 1 at 700 rad/s
 from scipy.optimize import brentq
 
 from cosim.errors import BearingContactError, InputError
@@ -21,22 +22,6 @@ from cosim.physics.bearing import (
     pressure_field,
     static_equilibrium,
 )
-
-# the paper's bearing 1 (Table 4), viscosity per DESIGN §5
-B1 = JournalBearing(diameter=0.070, length=0.014, clearance=150e-6, viscosity=0.02)
-OMEGA = 700.0
-
-
-def rel(a, b) -> float:
-    """Relative difference in the Frobenius / Euclidean norm."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
-
-
-def rot(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s], [s, c]])
 
 
 def state_grid():

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import position_error
 from shared_tools import tool
 
 from cosim import cosimulation, monolithic
@@ -36,7 +37,6 @@ sys.path.insert(0, str(ROOT / "examples"))
 import pack  # noqa: E402  (examples/pack.py: builds the example FMUs and SSP)
 
 sys.path.pop(0)
-CLEARANCES = np.array([150e-6, 150e-6, 110e-6, 110e-6])
 NAMES = ("jb_pinion_in", "jb_pinion_out", "jb_wheel_in", "jb_wheel_out")
 PERIODS = 4
 
@@ -67,16 +67,6 @@ def reference(tmp_path_factory):
     out = tmp_path_factory.mktemp("mono")
     monolithic.simulate(SystemParameters(), out, periods=2 * PERIODS)
     return read_results(out / "results.csv")
-
-
-def position_error(run: dict, reference: dict) -> float:
-    """max |Δq| / C over the run's rows and the four bearings."""
-    n = len(run["time"])
-    return max(
-        float(np.max(np.abs(run[f"b{b + 1}_{q}"] - reference[f"b{b + 1}_{q}"][:n]))) / CLEARANCES[b]
-        for b in range(4)
-        for q in "xy"
-    )
 
 
 def cosim_run(capsys, ssp: Path, out: Path, *options) -> dict:

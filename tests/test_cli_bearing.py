@@ -9,6 +9,7 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import saved_figures
 
 from cosim.cli import main
 from cosim.physics.bearing import JournalBearing, film_force, static_equilibrium
@@ -222,8 +223,6 @@ def test_plot_writes_pngs_that_draw_the_calculator(tmp_path, capsys, monkeypatch
     pressure map's maximum the closed-form peak pressure, the film thickness
     C − x0 cos ψ − y0 sin ψ. Catches a plot of another quantity or bearing, Kxy and
     Kyx swapped, a unit scale (MPa, µm, degrees) applied twice or not at all."""
-    from test_cli_run import saved_figures
-
     figures = saved_figures(monkeypatch)
     outdir = tmp_path / "plots"
     argv = ["bearing", "static", *GEOM, "--load", "2047", "--json", "--plot", str(outdir)]
@@ -401,8 +400,6 @@ def test_plot_finite_writes_the_pressure_field_and_the_sweep(tmp_path, capsys, m
     direct solve at the static position (its maximum that solve's p_max). Catches
     the short bearing's curves drawn under the finite label (W off by ~10 % at
     2047 N), or a map of another state or unit scale."""
-    from test_cli_run import saved_figures
-
     from cosim.physics.finite_bearing import finite_film_force_direct
 
     figures = saved_figures(monkeypatch)

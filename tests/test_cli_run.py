@@ -4,32 +4,17 @@ import json
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import (
+    operating_geometry_by_hand,
+    saved_figures,
+    textbook_contact_ratio,
+    torsional_mode_by_hand,
+)
 
 from cosim.cli import main
-
-
-def saved_figures(monkeypatch) -> dict:
-    """{file name: Figure} of every matplotlib figure saved from now on in this test.
-
-    The plotted data stay readable on the Figure after ``plt.close``: the tests
-    compare them with the numbers the plot was meant to show (a PNG's pixels
-    cannot tell a wrong bearing or a wrong unit scale from the right one).
-    """
-    from matplotlib.figure import Figure
-
-    saved: dict = {}
-    original = Figure.savefig
-
-    def spy(self, fname, *args, **kwargs):
-        saved[Path(fname).name] = self
-        return original(self, fname, *args, **kwargs)
-
-    monkeypatch.setattr(Figure, "savefig", spy)
-    return saved
 
 
 def test_model_json_reports_contact_ratio_and_static_bearings(capsys):
@@ -42,9 +27,6 @@ def test_model_json_reports_contact_ratio_and_static_bearings(capsys):
     Defects caught: the geometry taken at the nominal 0.366 m (the journals' ~66 µm
     shift ignored; eps_alpha 1.7206 instead of 1.7042), loads or eps of another
     bearing or speed, a wrong mode list, frequencies in rad/s."""
-    from test_gear import textbook_contact_ratio
-    from test_structure import operating_geometry_by_hand, torsional_mode_by_hand
-
     from cosim.physics.bearing import static_equilibrium
     from cosim.physics.structure import GearShaftModel, SystemParameters
 

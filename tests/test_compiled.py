@@ -1,14 +1,11 @@
 """The compiled hot path: the same numbers as the plain-Python source and as
 the generic callback path, the same errors."""
 
-import json
 import math
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from helpers import assert_same_steps, compiled_steps, plain_python_steps, step_error_messages
 
 from cosim.errors import BearingContactError, ConvergenceError, InputError
 from cosim.physics._jit import HAVE_NUMBA
@@ -105,16 +102,9 @@ def run_both(model, bearings, steps, **integrator):
 
 
 def assert_same_run(model, bearings, steps):
-    (s1, o1), (s2, o2) = run_both(model, bearings, steps)
-    scale = np.max(np.abs(s2.x))
-    for a, b in ((s1.x, s2.x), (s1.v, s2.v), (s1.a, s2.a)):
-        assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b))
-    assert scale > 0
-    for a, b in zip(o1, o2, strict=True):
-        assert a.iterations == b.iterations
-        assert np.allclose(a.position, b.position, rtol=1e-12, atol=0)
-        assert np.allclose(a.bearing_force, b.bearing_force, rtol=1e-12, atol=1e-9)
-        assert a.mesh_force == pytest.approx(b.mesh_force, rel=1e-12)
+    compiled, callback = run_both(model, bearings, steps)
+    assert np.max(np.abs(callback[0].x)) > 0
+    assert_same_steps(compiled, callback)
 
 
 def test_compiled_structure_step_equals_the_callback_path_film_bearings(model):
@@ -142,16 +132,7 @@ def test_compiled_structure_step_raises_what_the_callback_path_raises(model):
     p = model.params
     tight = [JournalBearing(b.diameter, b.length, 2e-5, b.viscosity) for b in p.bearings]
     bearings = FilmBearings(tight, [p.bearing_speed(b) for b in range(4)])
-    messages = []
-    for use_kernel in (True, False):
-        stepper = StructureStepper(model)
-        stepper.start(model.linear_bearings)
-        stepper.use_kernel = use_kernel
-        before = stepper.state.copy()
-        with pytest.raises(BearingContactError) as err:
-            stepper.step(bearings)
-        messages.append(str(err.value))
-        assert np.array_equal(stepper.state.x, before.x)  # the state is kept
+    messages = step_error_messages(model, bearings, BearingContactError)
     assert messages[0] == messages[1]
     messages = []
     for use_kernel in (True, False):
@@ -166,32 +147,10 @@ def test_compiled_structure_step_raises_what_the_callback_path_raises(model):
     assert "after 1 iterations" in messages[0]
 
 
-_SCRIPT = """
-import json
-from cosim.physics._jit import HAVE_NUMBA
-from cosim.physics.dynamics import StructureStepper
-from cosim.physics.structure import GearShaftModel, SystemParameters
-model = GearShaftModel(SystemParameters())
-stepper = StructureStepper(model)
-stepper.start(model.nonlinear_bearings)
-for _ in range(8):
-    out = stepper.step(model.nonlinear_bearings)
-print(json.dumps({"numba": HAVE_NUMBA, "x": out.position.tolist(), "it": out.iterations}))
-"""
-
-
 @pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed: nothing to compare")
 def test_plain_python_fallback_gives_the_same_steps(model):
-    env = dict(os.environ, COSIM_NO_JIT="1")
-    run = subprocess.run(
-        [sys.executable, "-c", _SCRIPT], env=env, capture_output=True, text=True, timeout=600
-    )
-    assert run.returncode == 0, run.stderr
-    plain = json.loads(run.stdout.strip().splitlines()[-1])
+    plain = plain_python_steps(steps=8, timeout=600)
     assert plain["numba"] is False
-    stepper = StructureStepper(model)
-    stepper.start(model.nonlinear_bearings)
-    for _ in range(8):
-        out = stepper.step(model.nonlinear_bearings)
+    out = compiled_steps(model, 8)
     assert out.iterations == plain["it"]
     assert np.allclose(out.position, plain["x"], rtol=1e-12, atol=0)

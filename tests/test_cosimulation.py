@@ -5,6 +5,7 @@ import zipfile
 
 import numpy as np
 import pytest
+from helpers import CLEARANCES, position_error
 
 from cosim import cosimulation, monolithic
 from cosim.cli import main
@@ -13,18 +14,6 @@ from cosim.io.results import read_results
 from cosim.io.ssp import load_system
 from cosim.io.ssp_pack import paper_system_path
 from cosim.physics.structure import SystemParameters
-
-CLEARANCES = np.array([150e-6, 150e-6, 110e-6, 110e-6])
-
-
-def max_position_error(a, b) -> float:
-    """max |Δq| / C over the run and the four bearings."""
-    err = 0.0
-    for k in range(4):
-        for q in ("x", "y"):
-            key = f"b{k + 1}_{q}"
-            err = max(err, float(np.max(np.abs(a[key] - b[key]))) / CLEARANCES[k])
-    return err
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +41,7 @@ def test_newton_cosimulation_equals_the_monolithic_solver_over_the_whole_run(run
     summaries, data = runs
     cs, mono = data["cosim", bearing], data["mono", bearing]
     assert len(cs["time"]) == len(mono["time"]) == 8193
-    assert max_position_error(cs, mono) < 1e-6
+    assert position_error(cs, mono) < 1e-6
     s = summaries["cosim", bearing]
     assert s["status"] == "ok" and s["engine"] == "cosim" and s["bearing"] == bearing
     assert s["coupling_iterations_mean"] <= 3.0
@@ -66,8 +55,8 @@ def test_finite_bearing_fmus_change_the_result_as_the_monolithic_finite_model_do
     bearing sits deeper, ε 0.928 against 0.916) and the same one in both engines;
     the summaries name the model that ran."""
     summaries, data = runs
-    gap_cosim = max_position_error(data["cosim", "nonlinear"], data["cosim", "finite"])
-    gap_mono = max_position_error(data["mono", "nonlinear"], data["mono", "finite"])
+    gap_cosim = position_error(data["cosim", "nonlinear"], data["cosim", "finite"])
+    gap_mono = position_error(data["mono", "nonlinear"], data["mono", "finite"])
     assert gap_cosim > 5e-3
     assert gap_cosim == pytest.approx(gap_mono, rel=1e-3)
     for engine in ("cosim", "mono"):
@@ -80,8 +69,8 @@ def test_finite_bearing_fmus_change_the_result_as_the_monolithic_finite_model_do
 
 def test_swapping_bearing_fmus_changes_the_result_as_the_monolithic_models_do(runs):
     summaries, data = runs
-    gap_cosim = max_position_error(data["cosim", "nonlinear"], data["cosim", "linear"])
-    gap_mono = max_position_error(data["mono", "nonlinear"], data["mono", "linear"])
+    gap_cosim = position_error(data["cosim", "nonlinear"], data["cosim", "linear"])
+    gap_mono = position_error(data["mono", "nonlinear"], data["mono", "linear"])
     assert gap_cosim > 1e-2  # the models differ at the paper's point ...
     assert gap_cosim == pytest.approx(gap_mono, rel=1e-3)  # ... the same way in both engines
     # The linear model lets the pinion journal cross the bearing wall there.
@@ -98,7 +87,7 @@ def test_iqn_ils_through_the_fmus_converges_to_the_newton_answer(tmp_path):
     a, b = read_results(tmp_path / "n/results.csv"), read_results(tmp_path / "i/results.csv")
     # both converged to the project's interface tolerance: equal to 1e-6 C, the bound
     # every converged coupling is held to against the monolithic run
-    assert max_position_error(a, b) < 1e-6
+    assert position_error(a, b) < 1e-6
     assert iqn["coupling_iterations_mean"] > newton["coupling_iterations_mean"]
 
 
@@ -108,8 +97,8 @@ def test_explicit_scheme_error_is_larger_than_newtons(runs, tmp_path):
     explicit = read_results(tmp_path / "results.csv")
     mono = {k: v[: len(explicit["time"])] for k, v in data["mono", "nonlinear"].items()}
     newton = {k: v[: len(explicit["time"])] for k, v in data["cosim", "nonlinear"].items()}
-    e_explicit = max_position_error(explicit, mono)
-    assert e_explicit > 100 * max_position_error(newton, mono)
+    e_explicit = position_error(explicit, mono)
+    assert e_explicit > 100 * position_error(newton, mono)
     # ...but stable (the tangents make it linearly implicit): its error stays a small
     # part of the journal motion itself, where an unstable splitting grows past it
     motion = max(np.ptp(mono[f"b{b}_{q}"]) / CLEARANCES[b - 1] for b in (1, 3) for q in "xy")
@@ -242,14 +231,14 @@ def test_swapping_in_the_finite_bearing_sets_the_structures_film_model(runs, tmp
     assert s["bearing"] == "finite" and s["film_model"] == "finite"
     swapped = read_results(tmp_path / "results.csv")
     reference = {k: v[: len(swapped["time"])] for k, v in data["cosim", "finite"].items()}
-    assert max_position_error(swapped, reference) < 1e-12
+    assert position_error(swapped, reference) < 1e-12
     # and back: the non-linear swap on the finite archive sets the short film model
     s = cosimulation.simulate(paper_system_path("finite"), tmp_path / "back", bearing="nonlinear",
                               periods=2)  # fmt: skip
     assert s["bearing"] == "nonlinear" and s["film_model"] == "short"
     back = read_results(tmp_path / "back" / "results.csv")
     reference = {k: v[: len(back["time"])] for k, v in data["cosim", "nonlinear"].items()}
-    assert max_position_error(back, reference) < 1e-12
+    assert position_error(back, reference) < 1e-12
 
 
 def test_monolithic_engine_reads_the_finite_archive_and_refuses_other_table_options(tmp_path):

@@ -20,6 +20,7 @@ import textwrap
 
 import numpy as np
 import pytest
+from helpers import B1, OMEGA, rel, rot  # the paper's bearing 1 (L/D = 0.2) at 700 rad/s
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
@@ -37,22 +38,8 @@ from cosim.physics.finite_bearing import (
 )
 from cosim.physics.finite_bearing_table import TableSpec, finite_bearing_table, finite_film_force
 
-# the paper's bearing 1 (L/D = 0.2), viscosity per DESIGN §5
-B1 = JournalBearing(diameter=0.070, length=0.014, clearance=150e-6, viscosity=0.02)
-OMEGA = 700.0
 COARSE = ReynoldsGrid(48, 6)
 MEDIUM = ReynoldsGrid(96, 12)
-
-
-def rel(a, b) -> float:
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
-
-
-def rot(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s], [s, c]])
 
 
 def state_from(eps: float, theta0: float, beta: float, gain: float, omega: float, bearing=B1):

@@ -14,13 +14,17 @@ from __future__ import annotations
 import functools
 import json
 import math
-import os
-import subprocess
-import sys
 from dataclasses import replace
 
 import numpy as np
 import pytest
+from helpers import (
+    assert_same_steps,
+    compiled_steps,
+    plain_python_steps,
+    rel,
+    step_error_messages,
+)
 
 from cosim.cli import main
 from cosim.errors import BearingContactError, InputError
@@ -40,12 +44,6 @@ from cosim.physics.structure import (
 
 PAPER = SystemParameters()
 FINITE = PAPER.with_(film_model="finite")
-
-
-def rel(a, b) -> float:
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
 
 @pytest.fixture(scope="module")
@@ -106,15 +104,10 @@ def test_compiled_finite_step_equals_the_callback_path(model):
     # numbers to round-off. Catches a compiled force that is not the table's, a
     # Newton step using other tangents than the force's, a kernel kind routed to
     # the short bearing.
-    s1, o1 = run_stepper(model, model.nonlinear_bearings, 96)
-    s2, o2 = run_stepper(model, TableByBearing(FINITE), 96, use_kernel=False)
-    for a, b in ((s1.x, s2.x), (s1.v, s2.v), (s1.a, s2.a)):
-        assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b))
-    for a, b in zip(o1, o2, strict=True):
-        assert a.iterations == b.iterations
-        assert np.allclose(a.position, b.position, rtol=1e-12, atol=0)
-        assert np.allclose(a.bearing_force, b.bearing_force, rtol=1e-12, atol=1e-9)
-        assert a.mesh_force == pytest.approx(b.mesh_force, rel=1e-12)
+    assert_same_steps(
+        run_stepper(model, model.nonlinear_bearings, 96),
+        run_stepper(model, TableByBearing(FINITE), 96, use_kernel=False),
+    )
 
 
 def test_compiled_finite_step_raises_the_tables_error_beyond_its_range(model):
@@ -128,49 +121,20 @@ def test_compiled_finite_step_raises_the_tables_error_beyond_its_range(model):
         e = float(np.hypot(*model.static.x[model.bearing_dofs[b]]))
         tight.append(replace(bearing, clearance=e / 0.995))
     bearings = FiniteFilmBearings(tight, [p.bearing_speed(b) for b in range(4)])
-    messages = []
-    for use_kernel in (True, False):
-        stepper = StructureStepper(model)
-        stepper.start(model.linear_bearings)
-        stepper.use_kernel = use_kernel
-        before = stepper.state.copy()
-        with pytest.raises(BearingContactError) as err:
-            stepper.step(bearings)
-        messages.append(str(err.value))
-        assert np.array_equal(stepper.state.x, before.x)
+    messages = step_error_messages(model, bearings, BearingContactError)
     assert messages[0] == messages[1]
     assert messages[0].startswith("bearing ") and "beyond the finite-bearing table" in messages[0]
-
-
-_NO_JIT_SCRIPT = """
-import json
-from cosim.physics._jit import HAVE_NUMBA
-from cosim.physics.dynamics import StructureStepper
-from cosim.physics.structure import GearShaftModel, SystemParameters
-model = GearShaftModel(SystemParameters(film_model="finite"))
-stepper = StructureStepper(model)
-stepper.start(model.nonlinear_bearings)
-for _ in range(8):
-    out = stepper.step(model.nonlinear_bearings)
-print(json.dumps({"numba": HAVE_NUMBA, "x": out.position.tolist(), "it": out.iterations}))
-"""
 
 
 @pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed: nothing to compare")
 def test_plain_python_finite_step_gives_the_compiled_steps(model):
     # Catches numba-only behaviour in the stacked-table kernel (the table index, the
     # sliced table), which the in-process comparison above cannot see.
-    env = dict(os.environ, COSIM_NO_JIT="1")
-    run = subprocess.run(
-        [sys.executable, "-c", _NO_JIT_SCRIPT], env=env, capture_output=True, text=True,
-        timeout=900,
-    )  # fmt: skip
-    assert run.returncode == 0, run.stderr
-    plain = json.loads(run.stdout.strip().splitlines()[-1])
+    plain = plain_python_steps('film_model="finite"', steps=8, timeout=900)
     assert plain["numba"] is False
-    _, out = run_stepper(model, model.nonlinear_bearings, 8)
-    assert out[-1].iterations == plain["it"]
-    assert np.allclose(out[-1].position, plain["x"], rtol=1e-12, atol=0)
+    out = compiled_steps(model, 8)
+    assert out.iterations == plain["it"]
+    assert np.allclose(out.position, plain["x"], rtol=1e-12, atol=0)
 
 
 # --------------------------------------------------------------------------

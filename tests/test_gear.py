@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import textbook_contact_ratio
 from scipy.optimize import brentq
 
 from cosim.errors import InputError
@@ -16,15 +17,6 @@ from cosim.physics.gear import (
 )
 
 PAIR = SpurGearPair()
-
-
-def textbook_contact_ratio(z1, z2, m, alpha, x1, x2, ha, a):
-    r1, r2 = z1 * m / 2, z2 * m / 2
-    rb1, rb2 = r1 * math.cos(alpha), r2 * math.cos(alpha)
-    ra1, ra2 = r1 + (ha + x1) * m, r2 + (ha + x2) * m
-    aw = math.acos((rb1 + rb2) / a)
-    num = math.sqrt(ra1**2 - rb1**2) + math.sqrt(ra2**2 - rb2**2) - a * math.sin(aw)
-    return num / (math.pi * m * math.cos(alpha))
 
 
 # ----------------------------------------------------------------- geometry

@@ -56,11 +56,12 @@ pytest.importorskip(
     reason="libcosimpy (OSP libcosim) is not installable on this platform",
 )
 
+from helpers import monolithic_positions  # noqa: E402
+
 from cosim.cosimulation import simulate  # noqa: E402
 from cosim.io import libcosim_run  # noqa: E402
 from cosim.io.ssp import load_system  # noqa: E402
 from cosim.io.ssp_pack import paper_system_path  # noqa: E402
-from cosim.physics.dynamics import StructureStepper  # noqa: E402
 from cosim.physics.structure import GearShaftModel, SystemParameters  # noqa: E402
 
 PAPER = SystemParameters()
@@ -72,14 +73,6 @@ PERIODS = 4  # mesh periods of the short runs: 128 steps of h
 @pytest.fixture(scope="module")
 def model() -> GearShaftModel:
     return GearShaftModel(PAPER)
-
-
-def monolithic_positions(model: GearShaftModel, bearing: str, dt: float, steps: int):
-    """Journal positions (steps, 4, 2) of the monolithic solver at step dt."""
-    bearings = model.nonlinear_bearings if bearing == "nonlinear" else model.linear_bearings
-    stepper = StructureStepper(model)
-    stepper.start(bearings)
-    return np.array([stepper.step(bearings, dt=dt).position.copy() for _ in range(steps)])
 
 
 def error(a: np.ndarray, b: np.ndarray) -> float:
@@ -144,7 +137,7 @@ def test_libcosim_approaches_ours_as_the_step_shrinks(model):
         )
         assert result.status == "ok", result.reason
         assert len(result.time) == PERIODS * 32 * divisor
-        ref = monolithic_positions(model, "nonlinear", result.step_size, len(result.time))
+        ref = monolithic_positions(model, len(result.time), result.step_size, "nonlinear")
         errors.append(error(result.position, ref))
     # first order in the step (the one-step Jacobi splitting), and within the 1 % of
     # C required of a non-iterating importer at the paper's step
@@ -159,7 +152,7 @@ def test_libcosim_with_linear_bearings_equals_the_monolithic_solver(model, divis
     (measured ≤ 1.5e-12 C)."""
     result = libcosim_run.run(paper_system_path("linear"), H / divisor, PERIODS * PAPER.mesh_period)
     assert result.status == "ok", result.reason
-    ref = monolithic_positions(model, "linear", result.step_size, len(result.time))
+    ref = monolithic_positions(model, len(result.time), result.step_size, "linear")
     assert error(result.position, ref) < 1e-9
 
 

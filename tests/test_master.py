@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import monolithic_positions
 
 from cosim.errors import InputError
 from cosim.master.components import PhysicsStructure, physics_bearings
@@ -44,13 +45,6 @@ def run_master(model, name, steps, h=None, **options):
     )  # fmt: skip
     out = [master.step(k * h, h)[:, :2] for k in range(steps)]
     return np.array(out), master
-
-
-def monolithic_positions(model, steps, h):
-    """Journal positions (steps, 4, 2) of the monolithic stepper at step h."""
-    stepper = StructureStepper(model)
-    stepper.start(model.nonlinear_bearings)
-    return np.array([stepper.step(model.nonlinear_bearings, dt=h).position for _ in range(steps)])
 
 
 def error_over_clearance(model, positions, reference):

@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from helpers import static_eps
 
 from cosim.io.results import read_results, result_columns
 from cosim.monolithic import simulate
@@ -27,7 +28,7 @@ def test_paper_case_runs_with_orbits_inside_clearance(paper_run):
     # keeps the start value, or eps measured against the wrong clearance.
     for b, eps in enumerate(summary["eps_max"]):
         p = SystemParameters()
-        static = _static_eps(p, b)
+        static = static_eps(p, b)
         assert static < eps < 1.0, (b, static, eps)
     data = read_results(out / "results.csv")
     for b, clearance in ((1, 150e-6), (2, 150e-6), (3, 110e-6), (4, 110e-6)):
@@ -147,7 +148,7 @@ def test_newton_iterates_beyond_the_bearing_wall_are_damped_so_the_run_goes_on(t
     s = simulate(params, tmp_path, periods=8)
     assert s["status"] == "ok"
     # at the wall's edge, but inside: above the static ε0 of the calculator, below 1
-    assert all(_static_eps(params, b) < e < 1.0 for b, e in enumerate(s["eps_max"]))
+    assert all(static_eps(params, b) < e < 1.0 for b, e in enumerate(s["eps_max"]))
 
 
 def test_run_summary_computed_in_blocks_equals_the_figures_of_the_whole_csv(tmp_path):
@@ -199,11 +200,3 @@ def test_a_run_without_rows_or_steps_reports_null_figures_not_zero(tmp_path):
     assert one["steps"] == 0 and one["bearing_force_p2p"] is None
     assert one["eps_max"] == pytest.approx(np.hypot(30e-6, 30e-6) / clearances)
     assert one["bearing_force_max"] == pytest.approx([np.hypot(100.0, 100.0)] * 4)
-
-
-def _static_eps(params: SystemParameters, b: int) -> float:
-    """ε0 of bearing b (0-based) from the bearing calculator under half the mesh force."""
-    from cosim.physics.bearing import static_equilibrium
-
-    load = 0.5 * params.torque / params.gear.base_radius_pinion
-    return static_equilibrium(params.bearings[b], (0.0, -load), params.bearing_speed(b)).eps

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import saved_figures
 
 import cosim.cli as cli
 from cosim.analysis.low_speed import LowSpeedPlan, entry_stiffness_ratio, findings
@@ -159,8 +160,6 @@ def test_report_is_rewritten_from_the_data_without_running_again(tiny_paper, mon
     the figures draw those data: Fig. 6 R of the rows per torque and model, Fig. 4
     the reference run's orbit of bearing 1 (µm), Fig. 11 the stored traces."""
     import os
-
-    from test_cli_run import saved_figures
 
     from cosim.io.results import read_results
     from cosim.sweep import load_trace

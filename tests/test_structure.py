@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import operating_geometry_by_hand, textbook_contact_ratio, torsional_mode_by_hand
 
 from cosim.physics.bearing import film_force, static_equilibrium
 from cosim.physics.newmark import CondensedNewmark
@@ -14,69 +15,6 @@ from cosim.physics.structure import GearShaftModel, SystemParameters, interface_
 @pytest.fixture(scope="module")
 def model():
     return GearShaftModel(SystemParameters())
-
-
-def operating_geometry_by_hand(p: SystemParameters, passes: int = 8) -> tuple[float, float]:
-    """(operating centre distance m, centre-line angle rad) by hand: each wheel centre
-    (mid-span) moves by the mean of its two journals' static positions (bearing
-    calculator under half the mesh force C/r_b1, along ∓n) plus the simply supported
-    Timoshenko beam deflection under the mesh force, W L³/(48 EI) + W L/(4 κ G A),
-    along ∓n; n is the line of action at the operating pressure angle
-    cos α_w = (r_b1 + r_b2)/a, so a few fixed-point passes from the nominal a
-    (each pass changes a by ~1e-3 of the last change). Independent of the FE statics."""
-    g = p.gear
-    mesh_force = p.torque / g.base_radius_pinion
-    a, chi = g.centre_distance, 0.0
-    for _ in range(passes):
-        aw = math.acos((g.base_radius_pinion + g.base_radius_gear) / a)
-        n = np.array([math.sin(aw - chi), math.cos(aw - chi)])  # line of action (pinion drives)
-        centre = []
-        for shaft, bearings, sense in ((p.pinion_shaft, (0, 1), -1.0), (p.gear_shaft, (2, 3), 1.0)):
-            load = (
-                sense * 0.5 * mesh_force * n
-            )  # on each journal: the shaft is pushed along sense·n
-            journals = [
-                static_equilibrium(p.bearings[b], load, p.bearing_speed(b)) for b in bearings
-            ]
-            mean = np.mean([[s.x0, s.y0] for s in journals], axis=0)
-            sec, length = shaft.section(), shaft.length
-            beam = mesh_force * length**3 / (
-                48 * sec.youngs_modulus * sec.I
-            ) + mesh_force * length / (4 * sec.kappa * sec.G * sec.area)
-            centre.append(mean + sense * beam * n)
-        d = np.array([g.centre_distance, 0.0]) + centre[1] - centre[0]
-        a, chi = float(np.hypot(*d)), float(math.atan2(d[1], d[0]))
-    return a, chi
-
-
-def torsional_mode_by_hand(p: SystemParameters) -> float:
-    """First natural frequency (Hz): the gear train as one rigid inertia on the load
-    coupling in series with the gear shaft's torsion from the wheel to the output end.
-
-    Inertia from the geometry, reflected to the gear shaft (pinion side × (z2/z1)²):
-    each shaft ρ J_p L, each wheel an annulus m (R_o² + R_i²)/2 from its reference
-    circle to the shaft's surface (README: wheels are rigid disks of the given mass).
-    Left out: the mesh's and the pinion shaft's torsional compliance behind the
-    pinion inertia ((J_pinion/J)·k_c/(k_mesh r_b2²) ≈ 1e-5 here) and the shafts'
-    inertia distributed along their compliance (≈ 1e-6)."""
-    g = p.gear
-    ratio = g.teeth_gear / g.teeth_pinion
-
-    def shaft(spec):
-        sec = spec.section()
-        return sec.density * sec.polar_moment * spec.length
-
-    def wheel(mass, spec, radius):
-        return mass * (radius**2 + (spec.outer_diameter / 2) ** 2) / 2
-
-    inertia = (
-        shaft(p.pinion_shaft) + wheel(p.pinion_mass, p.pinion_shaft, g.reference_radius_pinion)
-    ) * ratio**2
-    inertia += shaft(p.gear_shaft) + wheel(p.gear_mass, p.gear_shaft, g.reference_radius_gear)
-    sec = p.gear_shaft.section()
-    k_shaft = sec.G * sec.polar_moment / (p.gear_shaft.length * (1 - p.gear_shaft.wheel_position))
-    k = 1.0 / (1.0 / p.output_coupling_stiffness + 1.0 / k_shaft)
-    return math.sqrt(k / inertia) / (2 * math.pi)
 
 
 def test_static_bearing_reactions_balance_the_mesh_force(model):
@@ -123,8 +61,6 @@ def test_static_mesh_force_equals_input_torque_over_base_radius(model):
     contact over a fraction ε_α − 1 of the mesh period. Catches double contact
     counted as 1.5 lines, a stiffness per line off by ε_α, or contact lines active
     over the wrong part of the path."""
-    from test_gear import textbook_contact_ratio
-
     p, pair = model.params, model.static.pair
     n = p.steps_per_mesh_period
     forces, te = model.quasi_static(np.arange(n) * p.time_step)

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import saved_figures, static_eps
 
 import cosim.cli as cli
 from cosim.analysis.sweep_plots import plot_sweep
@@ -42,14 +43,6 @@ def test_speed_ranges_include_stop_and_reject_nonsense():
             parse_range(bad)
 
 
-def _static_eps(params, b: int) -> float:
-    """ε0 of bearing b (0-based): the bearing calculator under half the mesh force."""
-    from cosim.physics.bearing import static_equilibrium
-
-    load = 0.5 * params.torque / params.gear.base_radius_pinion
-    return static_equilibrium(params.bearings[b], (0.0, -load), params.bearing_speed(b)).eps
-
-
 def test_tiny_sweep_through_dask_writes_csv_traces_and_plots(tmp_path, capsys, monkeypatch):
     """Each row's figures are those of the same run made here with the monolithic
     solver (to sweep.csv's 10 significant digits), each trace is the run's own motion
@@ -58,8 +51,6 @@ def test_tiny_sweep_through_dask_writes_csv_traces_and_plots(tmp_path, capsys, m
     (a worker dropping the base or the speed), figures shifted between columns or
     rows, a trace of another bearing or window, a plot of another quantity; a
     non-linear journal through its wall (eps_max >= 1) or left at its static place."""
-    from test_cli_run import saved_figures
-
     from cosim import monolithic
     from cosim.physics.structure import SystemParameters
     from cosim.sweep import load_trace
@@ -89,7 +80,7 @@ def test_tiny_sweep_through_dask_writes_csv_traces_and_plots(tmp_path, capsys, m
         assert r["steps"] == ref["steps"] == 4 * 32
         if r["bearing"] == "nonlinear":
             for b in range(4):  # moved off its static place, never through the wall
-                assert _static_eps(params, b) < r[f"eps_max_{b + 1}"] < 1.0, (r["speed"], b)
+                assert static_eps(params, b) < r[f"eps_max_{b + 1}"] < 1.0, (r["speed"], b)
         # the trace: bearing 1 over the last pinion revolution and bearing 3 over the last
         # gear revolution, each the whole run here (4 mesh periods, t = 0 included)
         trace = load_trace(out, r)
@@ -205,8 +196,6 @@ def test_failing_point_is_recorded_and_the_others_complete(tmp_path, monkeypatch
     # 60 kN·m at 100 rad/s (static eps 0.998) drives the pinion journals into the wall
     # (eps >= 1) at step 67 at every step length down to dt/16. (20 kN·m, which failed
     # at step 38 before the monolithic engine cut steps, now runs: eps_max 0.997.)
-    from test_cli_run import saved_figures
-
     bad = SweepPoint(100, 60000, 0.5e-3, "nonlinear", "monolithic", 8)
     good = [SweepPoint(s, 200, 0.5e-3, "nonlinear", "monolithic", 8) for s in (600, 800)]
     outcome = run_sweep([bad, *good], tmp_path, workers=2, progress=False)
