@@ -64,11 +64,14 @@ class Slave:
             modelIdentifier=self.md.coSimulation.modelIdentifier,
             instanceName=name,
         )
-        self.fmu.instantiate()
+        self._instantiate()
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
         set_parameters(self, parameters)
         self.fmu.exitInitializationMode()
+
+    def _instantiate(self) -> None:
+        self.fmu.instantiate()
 
     def vrs(self, names):
         return [self.vars[n].valueReference for n in names]
@@ -758,13 +761,15 @@ class LoggedSlave(Slave):
     """A Slave whose FMU log messages are collected in ``messages`` (status, text)."""
 
     def __init__(self, path: Path, name: str = "instance", parameters: dict | None = None):
+        self.messages: list[tuple[int, str]] = []
+        super().__init__(path, name, parameters)
+
+    def _instantiate(self) -> None:
         from fmpy.fmi2 import (
             defaultCallbacks,
             fmi2CallbackFunctions,
             fmi2CallbackLoggerTYPE,
         )
-
-        self.messages: list[tuple[int, str]] = []
 
         def logger(env, instance, status, category, message):  # pythonfmu formats it itself
             self.messages.append((status, message.decode()))
@@ -774,20 +779,7 @@ class LoggedSlave(Slave):
         callbacks.logger = self._logger
         callbacks.allocateMemory = defaultCallbacks.allocateMemory
         callbacks.freeMemory = defaultCallbacks.freeMemory
-        self.md = read_model_description(str(path))
-        self.vars = {v.name: v for v in self.md.modelVariables}
-        self.unzipdir = extract(str(path))
-        self.fmu = FMU2Slave(
-            guid=self.md.guid,
-            unzipDirectory=self.unzipdir,
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
         self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        set_parameters(self, parameters)
-        self.fmu.exitInitializationMode()
 
     def errors(self) -> list[str]:
         return [text for status, text in self.messages if status == 3]  # fmi2Error
