@@ -514,7 +514,14 @@ def test_structure_film_model_sets_its_static_state_geometry_and_damping_basis(f
     statics = np.array([[st.x0, st.y0] for st in model.static.bearing_static])
     np.testing.assert_allclose(start, statics, rtol=0, atol=1e-12 * 150e-6)
     eps = np.hypot(*start.T) / CLEARANCES
-    np.testing.assert_allclose(eps, [0.9278, 0.9278, 0.9345, 0.9345], atol=1e-3)
+    # the direct Reynolds solve's equilibrium under the structure's bearing loads (not
+    # the table the FMU searched with: to its 1e-3 in ε), clear of the short bearing's
+    loads, speeds = model.static.loads, [params.bearing_speed(b) for b in range(4)]
+    direct = [finite_static_equilibrium(params.bearings[b], loads[b], speeds[b], model="direct").eps
+              for b in range(4)]  # fmt: skip
+    short = [static_equilibrium(params.bearings[b], loads[b], speeds[b]).eps for b in range(4)]
+    np.testing.assert_allclose(eps, direct, atol=1e-3)
+    assert np.all(eps - np.array(short) > 5e-3), (eps, short)
     assert np.max(np.abs(end - ref[-1]) / CLEARANCES[:, None]) < 1e-12
 
 
@@ -724,22 +731,32 @@ def test_structure_keeps_its_newmark_step_whatever_the_communication_step(fmus, 
 
 def test_a_remainder_step_leaves_the_structure_as_it_is(fmus):
     """Importers accumulate time and end on a step of ~1e-17 s: it changes no
-    output (taken as a Newmark step it doubled the mesh force, 3187 -> 6374 N)."""
+    output (taken as a Newmark step it doubled the mesh force, 3187 -> 6374 N), and
+    the run goes on from there as if it had not been: the next step is the 41st of
+    a run without the remainder, and nothing is logged (catches a remainder that
+    moves the structure's clock or state, or that is answered with a warning)."""
     h = SystemParameters().time_step
-    slave = Slave(fmus["GearShaftStructure"])
+    slave = LoggedSlave(fmus["GearShaftStructure"], "remainder")
+    clean = Slave(fmus["GearShaftStructure"], "clean")
     try:
         t = 0.0
         for _ in range(40):
             slave.fmu.doStep(t, h)
+            clean.fmu.doStep(t, h)
             t += h
         before = slave.get(STRUCTURE_OUT)
         slave.fmu.doStep(t, 1e-17)
         after = slave.get(STRUCTURE_OUT)
         assert np.allclose(after, before, rtol=1e-9, atol=0.0)
-        slave.fmu.doStep(t + 1e-17, h)  # and the run goes on from there, no warning
-        assert np.all(np.isfinite(slave.get(STRUCTURE_OUT)))
+        slave.fmu.doStep(t + 1e-17, h)
+        clean.fmu.doStep(t, h)
+        moved = slave.get(STRUCTURE_OUT)
+        np.testing.assert_allclose(moved, clean.get(STRUCTURE_OUT), rtol=1e-9)
+        assert not np.allclose(moved, before, rtol=1e-6, atol=0.0)  # (a step was taken)
+        assert not slave.warnings() and not slave.errors(), slave.messages
     finally:
         slave.close()
+        clean.close()
 
 
 def test_structure_outputs_each_journals_shaft_speed(fmus):
@@ -951,7 +968,12 @@ def test_bearing_with_no_static_start_answers_nan_and_says_why(fmus, name):
     try:
         assert all(math.isnan(v) for v in slave.get(["Fx", "Fy", "Kxx", "Cyy"]))
         assert any("1e+09" in e or "cannot carry" in e for e in slave.errors()), slave.messages
-        slave.set(["x", "y"], [0.0, -0.5 * BEARING_1.clearance])
-        assert np.all(np.isfinite(slave.get(["Fx", "Fy", "Kxx", "Cyy"])))
+        state = (0.0, -0.5 * BEARING_1.clearance, 0.0, 0.0, 700.0)  # vx, vy, omega: defaults
+        slave.set(["x", "y"], state[:2])
+        film = finite_outputs if name == "FiniteJournalBearing" else film_outputs
+        expected = film(BEARING_1, *state)
+        got = dict(zip(OUTPUT_NAMES, slave.get(OUTPUT_NAMES), strict=True))
+        for port in ("Fx", "Fy", "Kxx", "Cyy"):  # the film at that state, not a stale answer
+            assert got[port] == pytest.approx(expected[port], rel=1e-12), port
     finally:
         slave.close()
