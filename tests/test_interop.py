@@ -121,13 +121,17 @@ def run_c_host(host, library, guid, uri, env, cycles=10, steps=100, timeout=300,
 
 
 def host_arguments(fmu: Path, parameters: dict) -> list[str]:
-    """The C host's arguments: parameters as int:VR=VALUE / real:VR=VALUE, then VR 0."""
-    variables = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+    """The C host's arguments: parameters as int:VR=VALUE / real:VR=VALUE, then the
+    value references of every Real output (read, checked finite and restored)."""
+    md = read_model_description(str(fmu))
+    variables = {v.name: v for v in md.modelVariables}
     out = []
     for name, value in parameters.items():
         v = variables[name]
         out.append(f"{'int' if v.type == 'Integer' else 'real'}:{v.valueReference}={value!r}")
-    return [*out, "0"]
+    outputs = [v for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+    assert outputs, fmu
+    return [*out, *(str(v.valueReference) for v in outputs)]
 
 
 # --------------------------------------------------------------------------

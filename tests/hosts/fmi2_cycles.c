@@ -3,11 +3,13 @@
  *   fmi2_cycles LIBRARY.so GUID RESOURCE_URI STEP CYCLES STEPS VR [VR ...]
  *
  * loads the FMU's shared library and runs CYCLES times in one process:
- * instantiate, setup, initialise, STEPS doSteps of STEP seconds, get / set /
- * free an FMU state around one more step, read the real variables VR (they
- * must be finite), terminate, free. An argument int:VR=VALUE or real:VR=VALUE
- * instead of a VR sets that Integer or Real parameter in Initialization Mode. Exit status 0 when every call returned
- * fmi2OK (or fmi2Warning) and every value was finite; 1 otherwise. Anything
+ * instantiate, setup, initialise, STEPS doSteps of STEP seconds, read the real
+ * variables VR, get / set / free an FMU state around one more step, read them
+ * again (they must be finite and equal to the values before that step: the
+ * state was restored), terminate, free. An argument int:VR=VALUE or
+ * real:VR=VALUE instead of a VR sets that Integer or Real parameter in
+ * Initialization Mode. Exit status 0 when every call returned fmi2OK (or
+ * fmi2Warning) and every value was finite and restored; 1 otherwise. Anything
  * the library corrupts shows up at exit (glibc's malloc checks abort: 134).
  * The prototypes are the FMI 2.0 standard's C API, declared here so that the
  * host needs no headers.
@@ -93,7 +95,7 @@ int main(int argc, char **argv) {
     int cycles = atoi(argv[5]), steps = atoi(argv[6]);
     size_t n = (size_t)(argc - 7), nvr = 0, nint = 0, nreal = 0;
     fmi2ValueReference *vr = calloc(n, sizeof *vr);
-    fmi2Real *values = calloc(n, sizeof *values);
+    fmi2Real *values = calloc(n, sizeof *values), *before = calloc(n, sizeof *before);
     fmi2ValueReference *int_vr = calloc(n, sizeof *int_vr), *real_vr = calloc(n, sizeof *real_vr);
     int *int_values = calloc(n, sizeof *int_values);
     fmi2Real *real_values = calloc(n, sizeof *real_values);
@@ -144,6 +146,7 @@ int main(int argc, char **argv) {
         if (nreal) CHECK(set_real(c, real_vr, nreal, real_values));
         CHECK(leave(c));
         for (int k = 0; k < steps; k++, t += h) CHECK(do_step(c, t, h, 1));
+        CHECK(get_real(c, vr, nvr, before));
         fmi2FMUstate state = NULL;
         CHECK(get_state(c, &state));
         CHECK(do_step(c, t, h, 1));
@@ -155,12 +158,18 @@ int main(int argc, char **argv) {
                 fprintf(stderr, "cycle %d: value reference %u is %g\n", cycle, vr[i], values[i]);
                 return 1;
             }
+            if (values[i] != before[i]) {
+                fprintf(stderr, "cycle %d: value reference %u is %.17g after fmi2SetFMUstate, %.17g "
+                        "before the step it undid\n", cycle, vr[i], values[i], before[i]);
+                return 1;
+            }
         }
         CHECK(terminate(c));
         free_instance(c);
     }
     free(vr);
     free(values);
+    free(before);
     free(int_vr);
     free(int_values);
     free(real_vr);
