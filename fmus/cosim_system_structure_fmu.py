@@ -6,7 +6,17 @@ The FMU carries its system file in ``resources/system.toml`` (copied there by
 per film bearing (short, finite, linear) the inputs ``<name>_Fx … _Cyy``,
 ``<name>_x_eval … _vy_eval`` and the output ``<name>_omega``; per mesh its
 force, transmission error and quasi-static force maximum; per meshed wheel
-``<wheel>_x, _y``. Spring bearings are part of the structure (F = −K q − C q̇).
+``<wheel>_x, _y``; per ``[[mounts]]`` pedestal ``<mount>_x, _y, _vx, _vy`` (its
+displacement from the unloaded position and velocity). Spring bearings are part
+of the structure (F = −K q − C q̇).
+
+A bearing on a pedestal (issue 20): its ``<name>_x … _vy`` are the journal's
+motion relative to the pedestal and its force input acts on the journal and,
+opposite, on the pedestal (the bearing's column of the model's interface matrix
+U, :class:`cosim.physics.assembly.InterfaceMap`), so the bearing FMUs are those
+of a bearing on rigid ground. The pedestal DOFs are structure DOFs in the modal
+basis; with mount dashpots the modal damping is a full matrix and the stepper
+takes its full-matrix Newmark step (the monolithic engine's).
 
 doStep advances :class:`cosim.physics.system.model.SystemStepper` (Newmark–Newton
 in modal coordinates, the monolithic engine's stepper) with the film bearings
@@ -90,9 +100,10 @@ class SystemStructure(Fmi2Slave):
     author = "cosim"
     description = (
         "Structure of the system file in resources/system.toml (shafts, wheels, meshes, "
-        "couplings, spring bearings): Timoshenko shafts, thin-slice spur meshes, "
-        "modal damping, Newmark-Newton. Film bearing forces are inputs (force + tangents + "
-        "evaluation point), journal motions and shaft speeds outputs; no direct feedthrough."
+        "couplings, spring bearings, mounts): Timoshenko shafts, thin-slice spur or helical "
+        "meshes, pedestals, modal damping, Newmark-Newton. Film bearing forces are inputs "
+        "(force + tangents + evaluation point), journal motions (relative to a bearing's "
+        "pedestal), pedestal motions and shaft speeds outputs; no direct feedthrough."
     )
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=0.01, step_size=1e-4)
 
@@ -148,6 +159,14 @@ class SystemStructure(Fmi2Slave):
             for a, axis in enumerate("xy"):
                 ports.output(f"{wheel}_{axis}", "m", f"wheel {wheel}: node displacement {axis}",
                              self._wheel_getter(w, a))  # fmt: skip
+        # per mount (issue 20) the pedestal's displacement and velocity, after the meshes
+        self._mounts = [m.name for m in system.mounts]
+        base = 4 * nb + 2 * len(self._meshes)
+        for k, mount in enumerate(self._mounts):
+            for j, field in enumerate(MOTION_FIELDS):
+                ports.output(f"{mount}_{field}", units[j],
+                             f"mount {mount}: pedestal {field} from its unloaded position",
+                             self._block_getter(base + 4 * k + j))  # fmt: skip
         for b in self._film:
             name = self._names[b]
             ports.output(f"{name}_omega", "rad/s", f"bearing {name}: its shaft's speed, for the "
@@ -160,6 +179,7 @@ class SystemStructure(Fmi2Slave):
         )  # fmt: skip
         block = [f"{n}_{f}" for n in self._names for f in MOTION_FIELDS]
         block += [name for force, te, _ in self._meshes for name in (force, te)]
+        block += [f"{m}_{f}" for m in self._mounts for f in MOTION_FIELDS]
         ports.output_block({n: i for i, n in enumerate(block)}, self._output_list)
         self.ports = ports
 
@@ -194,13 +214,18 @@ class SystemStructure(Fmi2Slave):
     def _output_list(self) -> list[float]:
         out = self._started().outputs
         if self._listed[0] is not out:
-            nb, nm = len(self._names), len(self._meshes)
+            nb, nm, nk = len(self._names), len(self._meshes), len(self._mounts)
             if self._block is None:
-                self._block = np.zeros(4 * nb + 2 * nm)
+                self._block = np.zeros(4 * nb + 2 * nm + 4 * nk)
             block = self._block
             motion = block[: 4 * nb].reshape(nb, 4)
             motion[:, :2], motion[:, 2:] = out.position, out.velocity
-            block[4 * nb :: 2], block[4 * nb + 1 :: 2] = out.mesh_force, out.transmission_error
+            end = 4 * nb + 2 * nm
+            block[4 * nb : end : 2] = out.mesh_force
+            block[4 * nb + 1 : end : 2] = out.transmission_error
+            if nk:
+                pedestals = block[end:].reshape(nk, 4)
+                pedestals[:, :2], pedestals[:, 2:] = out.mount_position, out.mount_velocity
             self._listed = (out, block.tolist())
         return self._listed[1]
 

@@ -225,25 +225,3 @@ def test_a_structure_parameter_set_in_the_ssv_drives_the_run(example_ssp, tmp_pa
             assert np.max(np.abs(a[:, j] - b[:, j])) < 1e-6 * 60e-6, name
             moved = max(moved, np.max(np.abs(c[:, j] - b[:, j])) / 60e-6)
     assert moved > 1e-3  # (the file's speed would have been caught)
-
-
-def test_build_refuses_a_system_file_with_mounts_before_building_anything(tmp_path):
-    """Mounts run in the monolithic engine only: the structure FMU has no pedestal ports,
-    so an SSP of such a file would drop the housing motion without a word."""
-    from cosim.errors import InputError
-    from cosim.fmi.system_build import build_system
-
-    text = EXAMPLE.read_text()
-    first_bearing = text.index("[[bearings]]")
-    end = text.index("\n[[", first_bearing + 1)
-    with_mount = (
-        text[:end]
-        + '\nmount = "housing"\n'
-        + text[end:]
-        + '\n[[mounts]]\nname = "housing"\nmass = 20.0\nstiffness = [1e9, 1e9]\n'
-    )
-    bad = tmp_path / "mounted.toml"
-    bad.write_text(with_mount)
-    with pytest.raises(InputError, match=r"\[\[mounts\]\] run in the monolithic engine only"):
-        build_system(bad, tmp_path / "out")
-    assert not (tmp_path / "out").exists()

@@ -11,7 +11,8 @@ aitken, iqn-ils, explicit), step control and convergence tests as the paper's
 four bearings. The run starts from the structure's static state (the file's
 own bearing models, which the project's bearing FMUs evaluate); results.csv
 has the monolithic run's columns (per bearing and mesh name; spring bearings'
-forces −K q − C q̇ from the file).
+forces −K q − C q̇ from the file; per ``[[mounts]]`` pedestal its ``<mount>_x … _vy``
+from the structure FMU's outputs of those names).
 
 :func:`system_ssp_path` builds a system file's SSP once per file content into
 ``$COSIM_CACHE/systems`` (``cosim run FILE.toml --engine cosim``).
@@ -67,6 +68,8 @@ class SystemFMUStructure(StructureComponent):
         )
         outs = [f"{n}_{f}" for n in names for f in MOTION_FIELDS]
         outs += [n for force, te, _ in mesh_output_names(system) for n in (force, te)]
+        self.n_mounts = len(system.mounts)
+        outs += [f"{m.name}_{f}" for m in system.mounts for f in MOTION_FIELDS]
         self._bind(instance, inputs, send, instance.real_getter(instance.refs(outs), copy=False))
 
     def all_motion(self) -> np.ndarray:
@@ -79,8 +82,15 @@ class SystemFMUStructure(StructureComponent):
 
     def monitors(self) -> tuple[np.ndarray, np.ndarray]:
         """Per mesh force (N) and transmission error (m)."""
-        block = self._read()[4 * self.n_bearings :].reshape(self.n_meshes, 2)
+        start = 4 * self.n_bearings
+        block = self._read()[start : start + 2 * self.n_meshes].reshape(self.n_meshes, 2)
         return block[:, 0].copy(), block[:, 1].copy()
+
+    def mount_motion(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each pedestal's displacement (m) and velocity (m/s), (mounts, 2) each."""
+        start = 4 * self.n_bearings + 2 * self.n_meshes
+        block = self._read()[start : start + 4 * self.n_mounts].reshape(self.n_mounts, 4)
+        return block[:, :2].copy(), block[:, 2:].copy()
 
 
 def _structure_component(spec) -> str:
@@ -226,6 +236,8 @@ def _run(model, system, spec, sinst, binst, roles, algo, out_dir, periods, toler
     recorder = RunRecorder(
         out_dir, steps, revolution, all_c, model.quasi_static_mesh_force_max(),
         bearing_names=model.bearing_names, mesh_names=model.mesh_names,
+        mount_names=model.mount_names,
+        mount_ground=[(*m.stiffness, *m.damping) for m in system.mounts],
     )  # fmt: skip
     springs = [i for i, b in enumerate(system.bearings) if b.model == "spring"]
     k_spring = np.array([system.bearings[i].stiffness for i in springs], float).reshape(-1, 2, 2)
@@ -241,7 +253,8 @@ def _run(model, system, spec, sinst, binst, roles, algo, out_dir, periods, toler
                 "bij,bj->bi", c_spring, v
             )
         mesh_force, te = structure.monitors()
-        recorder.record(t, motion[:, :2], motion[:, 2:], forces, mesh_force, te, iterations)
+        recorder.record(t, motion[:, :2], motion[:, 2:], forces, mesh_force, te, iterations,
+                        *structure.mount_motion())  # fmt: skip
 
     kinds = sorted({system.bearings[b].model for b in film})
     extra = {

@@ -18,6 +18,10 @@ Writes ``DIR/<name>.ssp`` (SSP 1.0, :func:`cosim.io.ssp_pack.pack_ssp`):
   structure's Newmark step for OMSimulator.
 
 The bearing FMUs are the project's (:func:`cosim.fmi.build.ensure_built`).
+A file with ``[[mounts]]`` builds the same way: the pedestals are structure DOFs
+inside the structure FMU (outputs ``<mount>_x, _y, _vx, _vy``, listed as output
+connectors in the SSD), a mounted bearing's FMU sees the journal's motion
+relative to its pedestal and is the one of a bearing on rigid ground.
 """
 
 from __future__ import annotations
@@ -53,6 +57,7 @@ from cosim.fmi.system_file import (
     SYSTEM_PARAMETERS,
     SYSTEM_RESOURCE,
     film_bearings,
+    meshed_wheels,
     parameter_values,
 )
 
@@ -93,13 +98,16 @@ def _check_buildable(system) -> None:
             f"{system.path or system.name}: a system without [[meshes]] has no run yet, so "
             "no SSP (cosim model gives its modes)"
         )
-    if getattr(system, "mounts", ()):
-        # the structure FMU's ports and results have no pedestal columns yet, and a
-        # mount's dashpots make the modal damping a full matrix the FMU step does not take
-        raise InputError(
-            f"{system.path or system.name}: [[mounts]] run in the monolithic engine only "
-            "(cosim run FILE --engine monolithic); their FMUs are not built yet"
-        )
+    ports = {b.name: "[[bearings]]" for b in system.bearings}
+    ports.update({w: "[[wheels]]" for w in meshed_wheels(system)})
+    for m in system.mounts:
+        if m.name in ports:
+            # both would declare the structure outputs <name>_x, _y
+            raise InputError(
+                f"{system.path or system.name}: [[mounts]] name = {m.name!r} is also a "
+                f"{ports[m.name]} name: the structure FMU's outputs {m.name}_x, {m.name}_y "
+                "would clash; rename the mount"
+            )
 
 
 def build_structure_fmu(system_file: Path, out_dir: Path, validate: bool = True) -> BuiltFMU:
@@ -206,6 +214,9 @@ def system_ssd(model, stop_periods: int = 256) -> str:
                       for f, u in zip(MOTION_FIELDS, units, strict=True)]  # fmt: skip
     for b in film:
         structure.append(_connector(f"{system.bearings[b].name}_omega", "output", "rad/s"))
+    for m in system.mounts:  # the pedestals' motion (issue 20), for results and plots
+        structure += [_connector(f"{m.name}_{f}", "output", u)
+                      for f, u in zip(MOTION_FIELDS, units, strict=True)]  # fmt: skip
     elements = [_component(STRUCTURE, SYSTEM_FMU, structure)]
     connections = []
     for b in film:

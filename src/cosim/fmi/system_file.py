@@ -10,7 +10,10 @@ A system file's structure FMU carries the file in its resources
   the output ``<name>_omega`` (rad/s, that shaft's speed). Spring bearings stay
   inside the structure (constant K, C: nothing to exchange);
 * per mesh :func:`mesh_output_names` (force, transmission error, quasi-static
-  force maximum), and per meshed wheel ``<wheel>_x, _y`` (m).
+  force maximum), and per meshed wheel ``<wheel>_x, _y`` (m);
+* per ``[[mounts]]`` pedestal ``<mount>_x, _y, _vx, _vy`` outputs (m, m/s: its
+  displacement from the unloaded position). A mounted bearing's ``<name>_x …``
+  are the journal's motion relative to its pedestal (issue 20).
 
 A bearing named like another's port (``a`` and ``a_x``) would clash; the
 file's names are unique and such pairs are not checked.
