@@ -1,7 +1,7 @@
 """Cost of the double-reduction example through its FMUs against its monolithic run
 (issue 19 item 7: through its FMUs <= 3x its own monolithic run).
 
-    python benchmarks/system_fmu_cost.py [--periods 64] [--repeat 3]
+    python benchmarks/system_fmu_cost.py [--periods 64] [--repeat 3] [--system FILE]
 
 Runs, in one process after a warm-up run of each (numba compiled, tables loaded,
 FMUs extracted), the example's co-simulation through its SSP (Newton coupling,
@@ -28,13 +28,14 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--periods", type=int, default=64)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--system", type=Path, default=EXAMPLE, help="another system file")
     args = parser.parse_args()
-    ssp = system_ssp_path(EXAMPLE)
+    ssp = system_ssp_path(args.system)
     times: dict[str, list[float]] = {"fmus (newton)": [], "monolithic": []}
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.repeat + 1):
             co = simulate_system_ssp(ssp, Path(tmp) / "co", periods=args.periods)
-            mono = simulate_system(EXAMPLE, Path(tmp) / "mono", periods=args.periods)
+            mono = simulate_system(args.system, Path(tmp) / "mono", periods=args.periods)
             if k:
                 times["fmus (newton)"].append(co["wall_time_s"])
                 times["monolithic"].append(mono["wall_time_s"])
