@@ -96,20 +96,28 @@ def run(args: argparse.Namespace) -> int:
         raise
     if args.plot and params is None and str(args.system).endswith(".toml"):
         from cosim.analysis.system_plots import plot_system_run
+        from cosim.analysis.waterfall import system_waterfalls
         from cosim.physics.system import load_system
 
-        plot_system_run(args.out, load_system(args.system), 4 * 32)
+        system = load_system(args.system)
+        plot_system_run(args.out, system, 4 * 32)
+        system_waterfalls(args.out, system)  # a run-up's (drive_speed varies), else none
     elif args.plot and _is_system_ssp(args.system):
         from cosim.analysis.system_plots import plot_system_run
+        from cosim.analysis.waterfall import system_waterfalls
         from cosim.io.ssp import load_system as load_ssp
         from cosim.system_cosim import _structure_component, system_of
 
         spec = load_ssp(args.system)
-        plot_system_run(args.out, system_of(spec, _structure_component(spec))[1], 4 * 32)
+        system = system_of(spec, _structure_component(spec))[1]
+        plot_system_run(args.out, system, 4 * 32)
+        system_waterfalls(args.out, system)
     elif args.plot:
         from cosim.analysis.run_plots import plot_run
+        from cosim.analysis.waterfall import paper_waterfalls
 
         plot_run(args.out, params)
+        paper_waterfalls(args.out, params)
     if args.json:
         _print_json(summary)
     else:
