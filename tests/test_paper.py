@@ -344,6 +344,16 @@ def test_the_r_maximum_is_placed_against_the_mesh_mode_both_ways():
     assert verdict_of(rows, "R_critical", mode=at_800) == AGREES
     assert verdict_of(rows, "R_critical", mode=at_800 / 2) == DIFFERS
     assert verdict_of(rows, "R_critical") == NO_DATA
+    # the report passes the damped tooth mode (tests/test_tooth_mode.py): same rule,
+    # and the evidence says which mode it is and why not the undamped one
+    from cosim.analysis.observations import ToothMode
+
+    tooth = ToothMode(800.0, at_800, 0.09, 0.53, at_800 * 0.8)
+    assert verdict_of(rows, "R_critical", mode=tooth) == AGREES
+    obs = measure(rows, SPEEDS, TORQUES, UNBALANCES, 200.0, 0.5e-3, "monolithic", 0.02)
+    found = {v.key: v for v in verdicts(obs, TORQUES, UNBALANCES, None, tooth)}
+    assert f"undamped {at_800 * 0.8:.0f} Hz" in found["R_critical"].evidence
+    assert f"ζ = {0.09:.3f}" in found["R_critical"].evidence
 
 
 @pytest.mark.parametrize(("mesh", "expected"), [(300.0, AGREES), (1300.0, DIFFERS)])

@@ -277,7 +277,7 @@ def verdicts(
     torques: Sequence[float],
     unbalances: Sequence[float],
     reference: dict | None = None,
-    mesh_mode_hz: float | None = None,
+    mesh_mode_hz: ToothMode | float | None = None,
     teeth_pinion: int = 26,
 ) -> list[Verdict]:
     """One verdict per observation of the paper, computed from :func:`measure`'s numbers.
@@ -287,8 +287,12 @@ def verdicts(
         reference: the reference run's figures (:func:`cosim.analysis.paper.orbit_counts`
             and the |F1| spectrum: ``loops``, ``revolutions``, ``dominant_order``,
             ``amp_rev``, ``amp_mesh`` N); None = observations 1–2 have no data.
-        mesh_mode_hz: frequency of the mode with the largest mesh strain energy
-            (Hz), the "major tooth critical frequency"; None = no data.
+        mesh_mode_hz: the "major tooth critical frequency": the damped tooth mode
+            at the R maximum's speed (:func:`tooth_mode`, whose evidence text then
+            says why it is that mode), or its frequency (Hz); None = no data. The
+            critical speed is 2π f / z₁: the tooth mode moves 2 % over 100–1200
+            rad/s, so this lies within 0.2 % of the crossing (1054.5 against
+            1053.4 rad/s from f at 1020 rad/s).
         teeth_pinion: z1 (mesh order per pinion revolution).
     """
     out: list[Verdict] = []
@@ -350,14 +354,28 @@ def verdicts(
 
     # Fig. 6: the maximum of R at the major tooth critical frequency
     speed, r_max = obs["R_peak"]
-    if mesh_mode_hz and np.isfinite(speed):
-        critical = 2 * math.pi * mesh_mode_hz / teeth_pinion
+    tooth = mesh_mode_hz if isinstance(mesh_mode_hz, ToothMode) else None
+    f_tooth = tooth.frequency if tooth else mesh_mode_hz
+    if f_tooth and np.isfinite(speed):
+        critical = 2 * math.pi * f_tooth / teeth_pinion
         off = abs(speed / critical - 1)
         v = grade(off, limits=(CRITICAL_SPAN, 2 * CRITICAL_SPAN))
         ev = (
             f"max R = {r_max:.2f} at {speed:g} rad/s; mesh frequency = mesh mode "
-            f"({mesh_mode_hz:.0f} Hz) at {critical:.0f} rad/s"
+            f"({f_tooth:.0f} Hz) at {critical:.0f} rad/s"
         )
+        if tooth:
+            ev += (
+                f" ({speed / critical - 1:+.1%}). The mesh mode is the damped tooth mode "
+                f"(ζ = {tooth.damping_ratio:.3f}, mesh strain-energy share "
+                f"{tooth.mesh_share:.2f}) of the system linearised on the film bearings' "
+                "stiffness and damping at that speed's static state, as cosim model "
+                f"--campbell finds it; the undamped {tooth.undamped:.0f} Hz mode on the "
+                "bearings' stiffness alone is not a mode of the damped system (at kHz the "
+                "film damping far exceeds the film stiffness and holds the journals). "
+                "Where the teeth lose contact the mesh softens and R peaks a few per cent "
+                "below the crossing"
+            )
     else:
         v, ev = NO_DATA, "no R curve or no mesh mode"
     add(
@@ -507,15 +525,71 @@ def score(found: Sequence[Verdict]) -> tuple[float, int]:
     return sum(SCORE[v.verdict] for v in known), len(known)
 
 
-def mesh_mode_frequency(params, modes: int = 40) -> float:
-    """Natural frequency (Hz) of the mode with the largest mesh share of strain
-    energy among the first ``modes``: the major tooth critical frequency."""
+@dataclass(frozen=True)
+class ToothMode:
+    """The tooth (mesh) mode of the linearised paper system at one speed.
+
+    Attributes:
+        speed: pinion speed of the operating point (rad/s).
+        frequency: damped natural frequency Im λ / 2π (Hz) of the mode with the
+            largest mesh strain-energy share, on the 8-coefficient film bearings
+            (their stiffness *and* damping at that speed's static state).
+        damping_ratio: −Re λ / |λ| of that mode.
+        mesh_share: its mesh strain-energy share.
+        undamped: the mode with the largest mesh share among the first 40 undamped
+            modes on the bearings' symmetric stiffness without their damping (the
+            modal-damping basis; Hz): what the report used to compare with.
+    """
+
+    speed: float
+    frequency: float
+    damping_ratio: float
+    mesh_share: float
+    undamped: float
+
+
+def tooth_mode(params) -> ToothMode:
+    """The damped tooth mode of ``GearShaftModel(params)`` (see :class:`ToothMode`).
+
+    The eigenproblem is the physical state-space form of the model's
+    :meth:`linearised_system`, ż = [[0, I], [−M⁻¹K, −M⁻¹C]] z, solved here with
+    its eigenvectors (``cosim model --campbell`` solves it on the modal basis);
+    the mesh share is the strain energy of the complex shape on the symmetric
+    stiffness (:func:`cosim.analysis.campbell.energy_shares`). Among the
+    underdamped modes the one with the largest mesh share is the tooth mode.
+    """
+    import scipy.linalg
+    from threadpoolctl import threadpool_limits
+
+    from cosim.analysis.campbell import energy_shares
     from cosim.physics.structure import GearShaftModel
 
     model = GearShaftModel(params)
-    n = min(modes, len(model.natural_frequencies))
-    shares = [model.mode_energy_shares(k)["mesh"] for k in range(n)]
-    return float(model.natural_frequencies[int(np.argmax(shares))])
+    m, c, k = model.linearised_system()
+    n = m.shape[0]
+    with threadpool_limits(limits=1, user_api="blas"):
+        lu = scipy.linalg.lu_factor(m)
+        lower = [-scipy.linalg.lu_solve(lu, k), -scipy.linalg.lu_solve(lu, c)]
+        state = np.block([[np.zeros((n, n)), np.eye(n)], lower])
+        lam, vec = np.linalg.eig(state)
+    keep = np.flatnonzero(lam.imag > 0)
+    shares = energy_shares(model, vec[:n, keep])["mesh"]
+    best = int(np.argmax(shares))
+    lam_t = lam[keep[best]]
+    n_und = min(40, len(model.natural_frequencies))
+    und = [model.mode_energy_shares(j)["mesh"] for j in range(n_und)]
+    return ToothMode(
+        speed=float(params.speed),
+        frequency=float(lam_t.imag / (2 * math.pi)),
+        damping_ratio=float(-lam_t.real / abs(lam_t)),
+        mesh_share=float(shares[best]),
+        undamped=float(model.natural_frequencies[int(np.argmax(und))]),
+    )
+
+
+def mesh_mode_frequency(params) -> float:
+    """The damped tooth mode's frequency (Hz) at ``params``' speed: :func:`tooth_mode`."""
+    return tooth_mode(params).frequency
 
 
 __all__ = [
@@ -533,6 +607,8 @@ __all__ = [
     "median_or_nan",
     "pct",
     "mesh_mode_frequency",
+    "ToothMode",
+    "tooth_mode",
     "CLOSE",
     "FAR",
     "FEW",

@@ -34,9 +34,9 @@ from cosim.analysis.observations import (  # noqa: E402
     FAR,
     PARTLY,
     measure,
-    mesh_mode_frequency,
     pct,
     score,
+    tooth_mode,
     verdicts,
 )
 from cosim.analysis.sweep_plots import (  # noqa: E402
@@ -541,7 +541,7 @@ def assess(
     if (ref_dir / "results.csv").exists():
         ref = reference_numbers(read_results(ref_dir / "results.csv"), params)
     peak_speed = obs["R_peak"][0]
-    mode = mesh_mode_frequency(params.with_(speed=peak_speed)) if np.isfinite(peak_speed) else None
+    mode = tooth_mode(params.with_(speed=peak_speed)) if np.isfinite(peak_speed) else None
     found = verdicts(obs, plan.torques, plan.unbalances, ref, mode, params.gear.teeth_pinion)
     return found, obs, ref
 

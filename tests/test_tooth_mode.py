@@ -1,0 +1,61 @@
+"""The paper report's "major tooth critical frequency" is the damped tooth mode that
+``cosim model --campbell`` finds (issue 22, item 4; docs/guide/campbell.md)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from cosim.analysis.observations import tooth_mode
+from cosim.analysis.paper import PaperPlan, _reference_params
+
+SPEED = 1020.0  # rad/s: where the paper sweep's R peaks (docs/guide/campbell.md)
+
+
+@pytest.fixture(scope="module")
+def campbell_json():
+    """``cosim model --campbell 1020:1060:40 --json`` of the paper's system."""
+    import contextlib
+    import io
+
+    from cosim.cli import main
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert main(["model", "--campbell", f"{SPEED:g}:1060:40", "--json"]) == 0
+    return json.loads(out.getvalue())
+
+
+@pytest.fixture(scope="module")
+def report_mode():
+    """The tooth mode the paper report compares its R maximum with, at SPEED."""
+    plan = PaperPlan()
+    return tooth_mode(_reference_params(plan, plan.viscosity).with_(speed=SPEED))
+
+
+def test_report_mesh_mode_is_campbells_damped_tooth_mode(campbell_json, report_mode):
+    """Physical state-space form (the report) against the modal-basis form with MAC
+    tracking and line-averaged mesh shares (cosim model --campbell): same mode."""
+    line = campbell_json["modes"][campbell_json["mesh_mode"] - 1]
+    assert report_mode.frequency == pytest.approx(line["frequency_hz"][0], rel=1e-9)
+    assert report_mode.damping_ratio == pytest.approx(line["damping_ratio"][0], rel=1e-6)
+    assert report_mode.mesh_share == pytest.approx(line["energy_shares"]["mesh"][0], rel=1e-6)
+    # not the undamped mode on the bearings' symmetric stiffness (about 3.4 kHz), which
+    # the film damping does not allow: more than 20 % apart
+    assert report_mode.frequency > 1.2 * report_mode.undamped
+
+
+def test_critical_speed_of_the_verdict_is_campbells_crossing(campbell_json, report_mode):
+    """2π f / z₁ with f at the R peak's speed lies within 0.2 % of where Campbell's
+    tooth line crosses the mesh order (1×, 26×): the tooth mode moves little with
+    speed (a wrong mode, the 3.4 kHz one, would be 20 % off)."""
+    mode = campbell_json["mesh_mode"]
+    cross = [
+        c for c in campbell_json["critical_speeds"]
+        if c["mode"] == mode and c["order"].startswith("mesh 1x")
+    ]  # fmt: skip
+    assert len(cross) == 1
+    critical = 2 * math.pi * report_mode.frequency / 26
+    assert critical == pytest.approx(cross[0]["speed_rad_s"], rel=2e-3)
