@@ -80,6 +80,15 @@ def test_unequal_time_steps_are_resampled_onto_a_uniform_grid():
     assert np.all(np.abs(ridge - 26 * wf.speed / (2 * math.pi)) <= wf.resolution)
 
 
+def test_a_long_run_keeps_at_most_max_slices():
+    t, w, theta = ramp(300.0, 310.0, 10.0, fs=20_000.0)  # slow: long default slices
+    wf = wfm.waterfall(t, np.sin(theta), w, segment=256)
+    assert len(wf.speed) <= wfm.MAX_SLICES
+    hop = (wf.time[1] - wf.time[0]) * 1.0001
+    assert wf.time[0] == pytest.approx(127.5 / 20_000.0)  # still the whole run, to one hop
+    assert wf.time[-1] > t[-1] - 128 / 20_000.0 - hop
+
+
 def test_orders_come_from_the_teeth_numbers():
     o = {x.label: x.order for x in wfm.gear_orders(26, 157)}
     assert o == {"1x pinion": 1.0, "1x gear": 26 / 157, "mesh 1x (26x)": 26.0}

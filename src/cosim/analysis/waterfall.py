@@ -34,6 +34,8 @@ OVERLAP = 0.75
 #: fewest slices the default slice length leaves (and fewest samples in a slice)
 MIN_SLICES = 16
 MIN_SEGMENT = 32
+#: most slices a waterfall keeps (a long run's slices overlap less)
+MAX_SLICES = 400
 
 
 @dataclass(frozen=True)
@@ -120,7 +122,8 @@ def waterfall(
         signal: the samples (any unit; the spectra are in the same unit).
         speed: the driving shaft's speed at each sample (rad/s).
         segment: samples per slice (default :func:`default_segment` for ``top_order``).
-        overlap: fraction of a slice shared with the next, in [0, 1).
+        overlap: fraction of a slice shared with the next, in [0, 1) (less when
+            more than :data:`MAX_SLICES` slices would be needed).
         top_order: the highest order of interest (sets the default slice length).
 
     Returns:
@@ -135,7 +138,7 @@ def waterfall(
         raise ValueError(f"overlap {overlap}: must be in [0, 1)")
     seg = default_segment(time, speed, top_order) if segment is None else int(segment)
     seg = max(4, min(seg, n))
-    hop = max(1, int(round(seg * (1 - overlap))))
+    hop = max(1, int(round(seg * (1 - overlap))), -(-(n - seg) // (MAX_SLICES - 1)))
     starts = np.arange(0, n - seg + 1, hop)
     dt = (time[-1] - time[0]) / (n - 1)
     win = 0.5 - 0.5 * np.cos(2 * np.pi * np.arange(seg) / seg)  # periodic Hann
