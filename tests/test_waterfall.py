@@ -52,6 +52,15 @@ def test_order_amplitudes_of_a_run_up_are_those_of_its_components():
         assert np.all(wf.amplitude[:, 0] < 1e-12)
 
 
+def test_an_order_too_close_to_0_hz_for_the_slices_has_no_tracked_amplitude():
+    """Slices of 1/40 s (bin 40 Hz): the 1× line at 48–80 Hz is 1–2 bins from 0 Hz."""
+    t, w, theta = ramp(300.0, 500.0, 1.0)
+    wf = wfm.waterfall(t, np.sin(theta), w, segment=1000)
+    assert wf.resolution == pytest.approx(40.0)
+    assert np.all(np.isnan(wf.order_amplitude(1.0)))
+    assert np.all(np.isfinite(wf.order_amplitude(26.0)))
+
+
 def test_sinusoid_on_a_bin_shows_its_amplitude_and_half_a_bin_off_the_scalloping_loss():
     """A sin(2π f t): on bin 20 of a 256-sample slice the amplitude is A exactly; at bin
     20.5 the two neighbouring bins show A (2/π)/(1 − 1/4) (Hann's scalloping loss)."""

@@ -34,6 +34,8 @@ OVERLAP = 0.75
 #: fewest slices the default slice length leaves (and fewest samples in a slice)
 MIN_SLICES = 16
 MIN_SEGMENT = 32
+#: an order line below this many bins has no tracked amplitude
+MIN_BINS = 3
 #: most slices a waterfall keeps (a long run's slices overlap less)
 MAX_SLICES = 400
 
@@ -61,12 +63,14 @@ class Waterfall:
 
     def order_amplitude(self, order: float, bins: int = 1) -> np.ndarray:
         """Each slice's largest amplitude within ``bins`` bins of the order line
-        f = order × speed / 2π (NaN where the line is above the last bin)."""
+        f = order × speed / 2π; NaN where the line is above the last bin or below
+        :data:`MIN_BINS` bins (there the removed mean and the window's leakage from
+        −f make the amplitude meaningless: the slice is too short for that order)."""
         out = np.full(len(self.speed), np.nan)
         for i, w in enumerate(self.speed):
             f = order * abs(w) / (2 * math.pi)
             near = np.abs(self.frequency - f) <= bins * self.resolution * (1 + 1e-9)
-            if f <= self.frequency[-1] and near.any():
+            if MIN_BINS * self.resolution <= f <= self.frequency[-1] and near.any():
                 out[i] = self.amplitude[i, near].max()
         return out
 
