@@ -247,9 +247,11 @@ def plot_waterfall(
             ax.annotate(o.label, (w[-1], f_end), color="w", fontsize=8, ha="right", va="bottom")
         if tracks and o.label in tracks:
             ws, a = tracks[o.label]
-            ax2.plot(ws[np.argsort(ws)], a[np.argsort(ws)], lw=1.0, label=o.label)
+            ws, a = ws[np.argsort(ws)], a[np.argsort(ws)]
         else:
-            ax2.plot(speed, wf.order_amplitude(o.order)[order], lw=1.0, label=o.label)
+            ws, a = speed, wf.order_amplitude(o.order)[order]
+        label = o.label if np.any(np.isfinite(a)) else f"{o.label}: too close to 0 Hz"
+        ax2.plot(ws, a, lw=1.0, label=label)
     ax.set_ylim(0, fmax)
     ax.set_xlim(edges[0], edges[-1])
     ax.set_ylabel("frequency (Hz)")
