@@ -108,11 +108,13 @@ def _march(stepper, bearings, steps: int, h: float, recorder: RunRecorder, extra
 def system_run_layout(model, system, periods: int) -> tuple[int, int, np.ndarray]:
     """What a system file's run records by: its steps (``periods`` periods of the fastest
     mesh, ``model.steps_per_mesh_period`` each), the steps in one revolution of that
-    mesh's pinion, and each bearing's clearance (m; NaN for a spring bearing)."""
+    mesh's pinion, and each bearing's clearance (m; NaN for a spring bearing and a
+    rolling-element bearing, whose eps would mean nothing)."""
     spp = model.steps_per_mesh_period
     fastest = min(range(len(model.placements)), key=model.mesh_period)
     revolution = spp * model.placements[fastest].pair.teeth_pinion
-    clearances = np.array([b.clearance if b.model != "spring" else np.nan for b in system.bearings])
+    clearances = np.array([b.clearance if b.model in ("short", "finite", "linear") else np.nan
+                           for b in system.bearings])  # fmt: skip
     return periods * spp, revolution, clearances
 
 

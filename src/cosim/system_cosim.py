@@ -43,7 +43,12 @@ from cosim.master.convergence import PeriodicPredictor, velocity_scales
 from cosim.master.coupling import make_coupling
 from cosim.master.fmu_components import FMUInstance, StructureComponent
 from cosim.master.jacobian import TANGENT_FIELDS, BearingPorts, bearing_component
-from cosim.master.master import CoSimulation, evaluate_bearings
+from cosim.master.master import (
+    CoSimulation,
+    TimedBearings,
+    evaluate_bearings,
+    follows_its_own_time,
+)
 from cosim.monolithic import system_run_layout
 
 
@@ -210,7 +215,8 @@ def simulate_system_ssp(
 def _run(model, system, spec, sinst, binst, roles, algo, out_dir, periods, tolerance) -> dict:
     structure = SystemFMUStructure(sinst, system)
     film = structure.film
-    clearances = np.array([system.bearings[b].clearance for b in film])
+    # convergence scales: a film's clearance, a rolling bearing's play or deflection
+    clearances = np.array([model.bearing_length_scale(b) for b in film])
     speeds = np.array([model.bearing_speed(b) for b in film])
     spp = model.steps_per_mesh_period
     h = model.time_step
@@ -218,10 +224,13 @@ def _run(model, system, spec, sinst, binst, roles, algo, out_dir, periods, toler
     start[:, 2:] = 0.0
     scales = velocity_scales(clearances, speeds, h)
     bearings, jacobians = [], []
+    timed = []  # bearings whose force follows their own time (a rolling bearing's cage)
     for k, (inst, (_, ports, _)) in enumerate(zip(binst, roles, strict=True)):
         comp, note = bearing_component(inst, ports, clearances[k], scales[k], start[k])
         bearings.append(comp)
         jacobians.append(note + comp.source)
+        if follows_its_own_time(inst, inst.refs(ports.motion), inst.refs(ports.force), start[k], h):
+            timed.append(inst)
     steps, revolution, all_c = system_run_layout(model, system, periods)
     recorder = RunRecorder(
         out_dir, steps, revolution, all_c, model.quasi_static_mesh_force_max(),
@@ -263,7 +272,8 @@ def _run(model, system, spec, sinst, binst, roles, algo, out_dir, periods, toler
     periodic = algo.iterative and len(system.meshes) == 1
     predictor = PeriodicPredictor(spp) if periodic else None
     master = CoSimulation(structure, bearings, algo, clearances, speeds, tolerance,
-                          predictor=predictor)  # fmt: skip
+                          predictor=predictor, timed=TimedBearings(timed))  # fmt: skip
+    extra["bearing_stepped"] = [inst in timed for inst in binst]
     t0 = time.perf_counter()
     t = 0.0
     try:

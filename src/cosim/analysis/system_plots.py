@@ -32,7 +32,7 @@ def plot_system_run(out_dir: Path, system, tail_steps: int, dpi: int = 110) -> l
     circle = np.linspace(0, 2 * np.pi, 361)
     for ax, b in zip(axes.flat, bearings, strict=False):
         x, y = data[f"{b.name}_x"] * 1e6, data[f"{b.name}_y"] * 1e6
-        if b.model != "spring":
+        if b.model in ("short", "finite", "linear"):
             c = b.clearance * 1e6
             ax.plot(c * np.cos(circle), c * np.sin(circle), "k--", lw=0.8, label="clearance")
         _orbit(ax, x, y, f"{b.name} ({b.model}, {b.shaft})")

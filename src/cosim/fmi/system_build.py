@@ -7,8 +7,10 @@ Writes ``DIR/<name>.ssp`` (SSP 1.0, :func:`cosim.io.ssp_pack.pack_ssp`):
   :mod:`cosim.fmi.system_file`), with the finite-bearing tables its film
   bearings need;
 * one bearing FMU instance per film bearing, named after it: ``short`` →
-  ShortJournalBearing, ``finite`` → FiniteJournalBearing, ``linear`` (film
-  short) → LinearJournalBearing at that bearing's static load. Spring bearings
+  ShortJournalBearing, ``finite`` → FiniteJournalBearing (its grooves as the
+  parameters grooves, groove1_* ..), ``linear`` (film short) →
+  LinearJournalBearing at that bearing's static load; ``ball`` and ``roller``
+  → RollingElementBearing (kind, elements, geometry, cage_angle_start). Spring bearings
   stay inside the structure: K and C are constant, so an FMU would only add
   14 exchanged values per step and a coupling iteration for nothing;
 * every connection (motion and shaft speed out, force, tangents and their
@@ -63,7 +65,13 @@ BEARING_FMU_OF = {
     "short": "ShortJournalBearing",
     "finite": "FiniteJournalBearing",
     "linear": "LinearJournalBearing",
+    "ball": "RollingElementBearing",
+    "roller": "RollingElementBearing",
 }
+#: the RollingElementBearing FMU's parameters taken from the RollingBearing's fields
+ROLLING_FIELDS = ("element_diameter", "pitch_diameter", "contact_angle", "clearance",
+                  "contact_stiffness", "contact_damping", "roller_length", "inner_conformity",
+                  "outer_conformity", "youngs_modulus", "poisson_ratio")  # fmt: skip
 _SSD_NS = (
     'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
     'xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"'
@@ -122,7 +130,8 @@ def build_structure_fmu(system_file: Path, out_dir: Path, validate: bool = True)
         toml = tmp / SYSTEM_RESOURCE
         shutil.copyfile(system_file, toml)
         ratios = {*SHIPPED_L_OVER_D}
-        ratios |= {b.length / b.diameter for b in system.bearings if b.model == "finite"}
+        ratios |= {b.length / b.diameter for b in system.bearings
+                   if b.model == "finite" and not b.grooves}  # fmt: skip
         for ratio in sorted(ratios):
             save_table(finite_bearing_table(ratio), tmp / TABLE_FOLDER)
         project_files = [_PACKAGE_DIR, fmus_dir() / BOOTSTRAP, toml, tmp / TABLE_FOLDER]
@@ -176,6 +185,14 @@ def bearing_parameters(model) -> dict[str, dict]:
     system = model.system
     for b in film_bearings(system):
         spec = system.bearings[b]
+        if spec.rolling is not None:  # issue 23: RollingElementBearing
+            rb = spec.rolling
+            values = {"kind": 0 if rb.kind == "ball" else 1, "elements": int(rb.elements)}
+            values.update({name: float(getattr(rb, name)) for name in ROLLING_FIELDS})
+            values["cage_angle_start"] = float(spec.cage_angle)
+            values["omega"] = float(model.bearing_speed(b))
+            out[spec.name] = values
+            continue
         values = {
             "diameter": spec.diameter,
             "length": spec.length,
@@ -188,6 +205,13 @@ def bearing_parameters(model) -> dict[str, dict]:
             values["static_load_x"], values["static_load_y"] = float(load[0]), float(load[1])
         if spec.model == "finite":
             values.update({name: start for name, _, _, _, start in FINITE_TABLE_OPTIONS})
+            if spec.grooves:  # issue 23: groove1_* .. (the FMU's defaults beyond them)
+                values["grooves"] = len(spec.grooves)
+                for k, g in enumerate(spec.grooves, start=1):
+                    values[f"groove{k}_angle"] = g.angle
+                    values[f"groove{k}_width"] = g.width
+                    values[f"groove{k}_pressure"] = g.pressure
+                    values[f"groove{k}_length"] = g.length
         out[spec.name] = values
     return out
 
@@ -212,7 +236,10 @@ def system_ssd(model, stop_periods: int = 256) -> str:
         spec = system.bearings[b]
         name, fmu = spec.name, BEARING_FMU_OF[spec.model]
         conns = [_connector(f, "input", u) for f, u, _ in BEARING_INPUTS]
-        conns += [_connector(f, "output", u) for f, u, _ in BEARING_OUTPUTS]
+        outputs = BEARING_OUTPUTS
+        if spec.rolling is not None:  # no film diagnostics (eps .. p_max): its own
+            outputs = (*BEARING_OUTPUTS[:10], *BEARING_OUTPUTS[-4:])
+        conns += [_connector(f, "output", u) for f, u, _ in outputs]
         elements.append(_component(name, fmu, conns))
         for f in (*MOTION_FIELDS, "omega"):
             target = f

@@ -1181,6 +1181,7 @@ def finite_static_equilibrium(
     film_start: str = "free",
     eps_max: float | None = None,
     grooves: Sequence[Groove] = (),
+    start: tuple[float, float] | None = None,
 ) -> StaticSolution:
     """Static position and 8 linear coefficients of a finite bearing under a constant load.
 
@@ -1208,6 +1209,8 @@ def finite_static_equilibrium(
             no longer rotation invariant, the search is a 2-D Newton iteration on
             F(x, y) = −load with the exact tangents of the direct solve (``model`` must
             be ``"direct"``; started from the ungrooved equilibrium on a coarse grid).
+        start: grooved only: the Newton iteration's start (x, y), m, instead (e.g. the
+            equilibrium under a nearby load); the solution is the same to its tolerance.
 
     Returns:
         :class:`~cosim.physics.bearing.StaticSolution` (eps, attitude angle from
@@ -1228,7 +1231,7 @@ def finite_static_equilibrium(
             )
         return _grooved_static_equilibrium(
             bearing, load, omega, grid, film_start,
-            EPS_STATIC_MAX if eps_max is None else eps_max, grooves,
+            EPS_STATIC_MAX if eps_max is None else eps_max, grooves, start,
         )  # fmt: skip
     if model == "table":
         from cosim.physics.finite_bearing_table import finite_bearing_table, finite_film_force
@@ -1291,8 +1294,10 @@ def finite_static_equilibrium(
 _STATIC_NEWTON_ITERATIONS = 60
 
 
-def _grooved_static_equilibrium(bearing, load, omega, grid, film_start, eps_max, grooves):
-    """F(q) = −W by a damped Newton iteration with K = −∂F/∂q of the direct solve."""
+def _grooved_static_equilibrium(bearing, load, omega, grid, film_start, eps_max, grooves,
+                                start=None):  # fmt: skip
+    """F(q) = −W by a damped Newton iteration with K = −∂F/∂q of the direct solve,
+    from ``start`` (x, y) m when given (e.g. the equilibrium under a nearby load)."""
     wx, wy, omega, w = static_load_and_speed(load, omega, "journal bearing")
     clearance = bearing.clearance
     w_vec = np.array([wx, wy])
@@ -1304,7 +1309,9 @@ def _grooved_static_equilibrium(bearing, load, omega, grid, film_start, eps_max,
     def residual(film):
         return np.array([film.fx, film.fy]) + w_vec
 
-    if w > 0.0:
+    if start is not None and w > 0.0 and math.hypot(*start) < eps_max * clearance:
+        q = np.array([float(start[0]), float(start[1])])
+    elif w > 0.0:
         # start: the ungrooved equilibrium on a coarse grid, by dichotomy (no
         # scipy.optimize: the FMU searches this at initialisation, see FMU_FORBIDDEN_MODULES)
         coarse = ReynoldsGrid(max(8, grid.n_theta // 2 // 2 * 2), max(2, grid.n_z // 2),

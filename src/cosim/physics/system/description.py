@@ -36,8 +36,10 @@ try:
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-BEARING_MODELS = ("short", "finite", "linear", "spring")
+BEARING_MODELS = ("short", "finite", "linear", "spring", "ball", "roller")
 FILM_BEARINGS = ("short", "finite", "linear")
+#: rolling-element bearings (issue 23): cosim.physics.rolling_bearing
+ROLLING_BEARINGS = ("ball", "roller")
 NAME = re.compile(r"^[A-Za-z0-9_-]+$")
 #: relative tolerance on positions along a shaft and on a closing gear loop
 POSITION_TOLERANCE = 1e-9
@@ -130,6 +132,12 @@ class Bearing:
     damping: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0))
     axial_stiffness: float | None = None
     mount: str | None = None  # the [[mounts]] pedestal it sits on (None: rigid ground)
+    #: finite film (and linear with film "finite"): axial oil-feed grooves (issue 23),
+    #: cosim.physics.finite_bearing.Groove (angles in rad, pressure Pa)
+    grooves: tuple = ()
+    #: ball / roller (issue 23): the cosim.physics.rolling_bearing.RollingBearing
+    rolling: object | None = None
+    cage_angle: float = 0.0  # rad, element 0 from +x at t = 0 (ball / roller)
 
 
 @dataclass(frozen=True)
@@ -395,7 +403,16 @@ SECTION_KEYS = ("length", "outer_diameter", "inner_diameter", "elements", "eleme
 WHEEL_KEYS = ("name", "shaft", "z", "mass", "polar_inertia", "diametral_inertia", "unbalance",
               "unbalance_phase")  # fmt: skip
 BEARING_KEYS = ("name", "shaft", "z", "model", "diameter", "length", "clearance", "viscosity",
-                "film", "stiffness", "damping", "axial_stiffness", "mount")  # fmt: skip
+                "film", "stiffness", "damping", "axial_stiffness", "mount", "grooves",
+                "elements", "element_diameter", "pitch_diameter", "contact_angle",
+                "contact_stiffness", "contact_damping", "roller_length", "inner_conformity",
+                "outer_conformity", "youngs_modulus", "poisson_ratio",
+                "cage_angle")  # fmt: skip
+#: the keys of a ball / roller bearing beyond name, shaft, z, model, axial_stiffness, mount
+ROLLING_KEYS = ("elements", "element_diameter", "pitch_diameter", "contact_angle", "clearance",
+                "contact_stiffness", "contact_damping", "roller_length", "inner_conformity",
+                "outer_conformity", "youngs_modulus", "poisson_ratio", "cage_angle")  # fmt: skip
+GROOVE_KEYS = ("angle", "width", "pressure", "length")
 MOUNT_KEYS = ("name", "mass", "stiffness", "damping")
 MESH_KEYS = ("name", "wheels", "teeth", "module", "pressure_angle", "face_widths",
              "profile_shifts", "addendum", "dedendum", "centre_distance", "angle", "stiffness",
@@ -569,7 +586,24 @@ def parse_system(data: dict, source: str = "<system>", path: Path | None = None)
         film_keys = ("diameter", "length", "clearance", "viscosity")
         spring_keys = ("stiffness", "damping")
         kw = {}
-        if model in FILM_BEARINGS:
+        if model not in ROLLING_BEARINGS:
+            for k in ROLLING_KEYS:
+                if k != "clearance" and t.has(k):
+                    t.fault(k, f"is for models 'ball' and 'roller' only (this bearing is "
+                               f"{model!r})")  # fmt: skip
+        if model == "finite" or (model == "linear" and t.data.get("film") == "finite"):
+            kw["grooves"] = _grooves(t)
+        elif t.has("grooves"):
+            t.fault("grooves", "is for model 'finite' (or 'linear' with film = \"finite\") "
+                               f"only (this bearing is {model!r})")  # fmt: skip
+        if model in ROLLING_BEARINGS:
+            for k in ("diameter", "length", "viscosity", "film", "stiffness", "damping"):
+                if t.has(k):
+                    t.fault(k, f"is not a key of a rolling-element bearing ({model!r}): its "
+                               f"keys are {', '.join(ROLLING_KEYS)}")  # fmt: skip
+            kw["rolling"], kw["cage_angle"] = _rolling(t, model)
+            kw["clearance"] = None if kw["rolling"] is None else kw["rolling"].clearance
+        elif model in FILM_BEARINGS:
             for k in film_keys:
                 kw[k] = t.number(k, {"viscosity": "Pa s"}.get(k, "m"), 0)
             if model == "linear":
@@ -601,8 +635,9 @@ def parse_system(data: dict, source: str = "<system>", path: Path | None = None)
                 t.fault("mount", f"= {kw['mount']!r} names no valid [[mounts]] entry "
                                  f"(have: {have})")  # fmt: skip
                 kw["mount"] = 0  # marks the bearing invalid below
+        required = ("rolling",) if model in ROLLING_BEARINGS else (*film_keys, "stiffness")
         bearings.append(None if None in (bname, sname, z, model) or None in (
-            kw.get(k, 0) for k in (*film_keys, "stiffness")) or kw["mount"] == 0 else Bearing(
+            kw.get(k, 0) for k in (*required, "grooves")) or kw["mount"] == 0 else Bearing(
             bname, sname, z, model, **kw))  # fmt: skip
     unique("bearings", bearings)
     for mname, where in mount_labels.items():
@@ -736,6 +771,109 @@ def _xy(t: _Table, key: str, unit: str, *, low_open: bool, default=_MISSING):
         return None
     out = [t._check_number(key, v, unit, 0, None, low_open, True) for v in value]
     return None if None in out else tuple(out)
+
+
+def _grooves(t: _Table):
+    """``grooves = [{angle, width, pressure, length}, ...]`` (deg, deg, Pa, over L) as
+    checked :class:`~cosim.physics.finite_bearing.Groove` instances (None on a fault)."""
+    from cosim.fmi.ports import MAX_GROOVES
+    from cosim.physics.finite_bearing import DEFAULT_SUPPLIED_LENGTH, Groove, check_grooves
+
+    value = t.data.get("grooves", [])
+    if not isinstance(value, list):
+        t.fault("grooves", "must be a list of groove tables [{ angle = 90.0, width = 20.0, "
+                           f"pressure = 0.0 }}, ...], got {value!r}")  # fmt: skip
+        return None
+    if len(value) > MAX_GROOVES:
+        t.fault("grooves", f"has {len(value)} grooves: at most {MAX_GROOVES} (the "
+                           "FiniteJournalBearing FMU's groove1_* .. groove4_*)")  # fmt: skip
+        return None
+    out, ok = [], True
+    for j, raw in enumerate(value):
+        g = _Table(t.faults, f"{t.where}, grooves[{j}]", raw, GROOVE_KEYS)
+        angle = g.number("angle", "degrees")
+        width = g.number("width", "degrees", 0, 180, high_open=False, default=20.0)
+        pressure = g.number("pressure", "Pa (gauge)", 0, low_open=False, default=0.0)
+        length = g.number("length", "(over the bearing length)", 0, 1, high_open=False,
+                          default=None)  # fmt: skip
+        if None in (angle, width, pressure) or not isinstance(raw, dict):
+            ok = False
+            continue
+        if pressure > 0 and length == 1.0:
+            g.fault("length", f"= 1 with pressure = {pressure:g} Pa: a supplied groove must "
+                    "stop short of the bearing ends (the oil would pour straight out of them): "
+                    f"give length < 1 (default {DEFAULT_SUPPLIED_LENGTH:g})")  # fmt: skip
+            ok = False
+            continue
+        out.append(Groove(math.radians(angle), math.radians(width), pressure, length))
+    if not ok:
+        return None
+    try:
+        return check_grooves(out)
+    except InputError as err:
+        t.fault("grooves", str(err))
+        return None
+
+
+def _rolling(t: _Table, model: str):
+    """The :class:`~cosim.physics.rolling_bearing.RollingBearing` of a ball / roller
+    bearing's keys and its cage angle at t = 0 (rad); (None, 0) on a fault."""
+    from cosim.physics.rolling_bearing import RollingBearing
+
+    z = t.integer("elements", 3)
+    d = t.number("element_diameter", "m", 0)
+    dp = t.number("pitch_diameter", "m", 0)
+    if d is not None and dp is not None and not dp > d:
+        t.fault("pitch_diameter", f"= {dp!r} m must be > element_diameter = {d!r} m")
+        dp = None
+    alpha = t.number("contact_angle", "degrees", 0, 90, low_open=False, default=0.0)
+    bound = d if d is not None else math.inf
+    c_r = t.number("clearance", "m", default=0.0)
+    if c_r is not None and not abs(c_r) < bound:
+        t.fault("clearance", f"= {c_r!r} m is out of range: the radial play must be in "
+                             f"(-{bound:g}, {bound:g}) m (|clearance| < element_diameter; "
+                             "< 0 = preload)")  # fmt: skip
+        c_r = None
+    k_n = t.number("contact_stiffness", "N/m^1.5 (ball) or N/m^(10/9) (roller)", 0,
+                   default=0.0)  # fmt: skip
+    c_d = t.number("contact_damping", "N s/m", 0, low_open=False, default=0.0)
+    if model == "ball":
+        if t.has("roller_length"):
+            t.fault("roller_length", "is for model 'roller' only (this bearing is 'ball')")
+        length = 0.0
+        fi = t.number("inner_conformity", "(groove radius / ball diameter)", 0.5, 1,
+                      default=0.52)  # fmt: skip
+        fo = t.number("outer_conformity", "(groove radius / ball diameter)", 0.5, 1,
+                      default=0.52)  # fmt: skip
+    else:
+        for k in ("inner_conformity", "outer_conformity"):
+            if t.has(k):
+                t.fault(k, "is for model 'ball' only (this bearing is 'roller')")
+        fi = fo = 0.52
+        if t.has("roller_length") or not k_n:
+            length = t.number("roller_length", "m", 0, default=None)
+            if length is None and not t.has("roller_length"):
+                t.fault("roller_length", "is required (m, > 0) when contact_stiffness is "
+                        "not given (Palmgren's line contact from the length)")  # fmt: skip
+        else:
+            length = 0.0
+    e = t.number("youngs_modulus", "Pa", 0, default=2.08e11)
+    nu = t.number("poisson_ratio", "", -1, 0.5, default=0.3)
+    cage = t.number("cage_angle", "degrees", default=0.0)
+    values = (z, d, dp, alpha, c_r, k_n, c_d, length, fi, fo, e, nu, cage)
+    if None in values:
+        return None, 0.0
+    try:
+        bearing = RollingBearing(
+            kind=model, elements=z, element_diameter=d, pitch_diameter=dp,
+            contact_angle=math.radians(alpha), clearance=c_r, contact_stiffness=k_n,
+            contact_damping=c_d, roller_length=length, inner_conformity=fi,
+            outer_conformity=fo, youngs_modulus=e, poisson_ratio=nu,
+        )  # fmt: skip
+    except InputError as err:  # pragma: no cover - the ranges above are the bearing's
+        t.fault("model", str(err))
+        return None, 0.0
+    return bearing, math.radians(cage)
 
 
 def _no_damping(t: _Table) -> float | None:

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from cosim.errors import BearingContactError, ConvergenceError
+from cosim.errors import BearingContactError, ConvergenceError, InputError
 from cosim.physics.assembly import (
     DiscElement,
     GroundSpring,
@@ -125,6 +125,102 @@ class SpringStatic:
     y0: float
     K: np.ndarray
     C: np.ndarray
+
+
+@dataclass(frozen=True)
+class RollingStatic:
+    """Static state of a rolling-element bearing at t = 0 (its cage angle then):
+    position (m) under its load, the contact tangents K (N/m), C (N s/m) there."""
+
+    x0: float
+    y0: float
+    K: np.ndarray
+    C: np.ndarray
+
+
+class RollingBearings:
+    """The contact forces of rolling-element bearings (issue 23): each bearing's
+    :func:`cosim.physics.rolling_bearing.rolling_force` at the cage angle
+    θ_cage(t) = θ_0 + ω_cage t, ω_cage = ω/2 (1 − d cos α / D_p) at its shaft's
+    constant speed ω — what the RollingElementBearing FMU's state is after doStep
+    to t at that speed (the same function computes both).
+
+    Args:
+        bearings: the :class:`~cosim.physics.rolling_bearing.RollingBearing` of each;
+        speeds: shaft speeds (rad/s, signed); cage_angles: θ_0 (rad) at t = 0.
+    """
+
+    def __init__(self, bearings, speeds, cage_angles) -> None:
+        self.bearings = tuple(bearings)
+        self.start = tuple(float(a) for a in cage_angles)
+        self.cage_speeds = tuple(b.cage_speed(float(w)) for b, w in
+                                 zip(self.bearings, speeds, strict=True))  # fmt: skip
+
+    def cage_angle(self, b: int, t: float) -> float:
+        """θ_cage (rad) of bearing b at time t (s)."""
+        return self.start[b] + self.cage_speeds[b] * t
+
+    def evaluate(self, q, qdot, t):
+        from cosim.physics.rolling_bearing import rolling_force
+
+        n = len(self.bearings)
+        f, k, c = np.empty((n, 2)), np.empty((n, 2, 2)), np.empty((n, 2, 2))
+        q, qdot = np.asarray(q, float), np.asarray(qdot, float)
+        for b, bearing in enumerate(self.bearings):
+            st = rolling_force(bearing, float(q[b, 0]), float(q[b, 1]), float(qdot[b, 0]),
+                               float(qdot[b, 1]), self.cage_angle(b, float(t)))  # fmt: skip
+            f[b] = (st.fx, st.fy)
+            k[b], c[b] = st.K, st.C
+        return f, k, c
+
+    def static_equilibrium(self, b: int, load) -> RollingStatic:
+        """Bearing b's journal position under ``load`` (Wx, Wy) N at t = 0."""
+        from cosim.physics.rolling_bearing import static_equilibrium
+
+        eq = static_equilibrium(self.bearings[b], load, cage_angle=self.start[b])
+        return RollingStatic(eq.x0, eq.y0, eq.state.K, eq.state.C)
+
+
+class GroovedFilmBearings:
+    """The finite-length film of grooved bearings (issue 23): a direct Reynolds
+    solve per evaluation with the bearing's axial grooves
+    (:func:`cosim.physics.finite_bearing.finite_film_force_direct`, default grid,
+    film start free), as the FiniteJournalBearing FMU with groove parameters."""
+
+    def __init__(self, bearings, speeds, grooves) -> None:
+        self.bearings, self.speeds = tuple(bearings), tuple(float(w) for w in speeds)
+        self.grooves = tuple(tuple(g) for g in grooves)
+        self._last: dict = {}  # bearing -> its last static solution (a warm start)
+
+    def evaluate(self, q, qdot, t):
+        from cosim.physics.finite_bearing import finite_film_force_direct
+
+        n = len(self.bearings)
+        f, k, c = np.empty((n, 2)), np.empty((n, 2, 2)), np.empty((n, 2, 2))
+        q, qdot = np.asarray(q, float), np.asarray(qdot, float)
+        for b, bearing in enumerate(self.bearings):
+            try:
+                st = finite_film_force_direct(
+                    bearing, float(q[b, 0]), float(q[b, 1]), float(qdot[b, 0]),
+                    float(qdot[b, 1]), self.speeds[b], grooves=self.grooves[b],
+                )  # fmt: skip
+            except BearingContactError as err:
+                err.bearing = b
+                raise
+            f[b] = (st.fx, st.fy)
+            k[b] = ((st.kxx, st.kxy), (st.kyx, st.kyy))
+            c[b] = ((st.cxx, st.cxy), (st.cyx, st.cyy))
+        return f, k, c
+
+    def static_equilibrium(self, b: int, load):
+        from cosim.physics.finite_bearing import finite_static_equilibrium
+
+        last = self._last.get(b)  # the operating-geometry passes move the load a little
+        start = None if last is None else (last.x0, last.y0)
+        sol = finite_static_equilibrium(self.bearings[b], load, self.speeds[b], model="direct",
+                                        grooves=self.grooves[b], start=start)  # fmt: skip
+        self._last[b] = sol
+        return sol
 
 
 class MixedBearings:
@@ -474,12 +570,46 @@ class SystemModel:
                               viscosity=b.viscosity)  # fmt: skip
 
     def _film_groups(self, linear_all: bool = False) -> dict:
-        """{"short": [...], "finite": [...]} bearing indices with a non-linear film."""
-        groups = {"short": [], "finite": []}
+        """{"short": [...], "finite": [...], "grooved": [...]} bearing indices with a
+        non-linear film ("grooved": finite films with grooves, solved directly)."""
+        groups = {"short": [], "finite": [], "grooved": []}
         for i, b in enumerate(self.system.bearings):
             if b.model in ("short", "finite") and not linear_all:
-                groups[self._film_of(b)].append(i)
+                groups[self._film_kind(b)].append(i)
         return groups
+
+    def _film_kind(self, b) -> str:
+        """ "short", "finite" or "grooved" (a finite film with grooves) of a film bearing."""
+        kind = self._film_of(b)
+        if b.grooves:
+            if kind != "finite":
+                raise InputError(
+                    f"{self.system.path or self.system.name}: bearing {b.name!r} has grooves, "
+                    f"which the {kind} film does not model: run it with its finite film"
+                )
+            return "grooved"
+        return kind
+
+    def _film_group(self, kind: str, idx) -> object:
+        """The force model of the film bearings ``idx`` of one kind."""
+        bearings = [self.system.bearings[i] for i in idx]
+        journals = [self._journal(b) for b in bearings]
+        speeds = [self.bearing_speed(i) for i in idx]
+        if kind == "grooved":
+            return GroovedFilmBearings(journals, speeds, [b.grooves for b in bearings])
+        return (FiniteFilmBearings if kind == "finite" else FilmBearings)(journals, speeds)
+
+    def rolling_indices(self) -> list[int]:
+        """The ball and roller bearings (issue 23)."""
+        return [i for i, b in enumerate(self.system.bearings) if b.rolling is not None]
+
+    def rolling_group(self, idx=None) -> RollingBearings:
+        """The rolling-element bearings ``idx`` (default all) as one force model."""
+        idx = self.rolling_indices() if idx is None else idx
+        s = self.system
+        return RollingBearings([s.bearings[i].rolling for i in idx],
+                               [self.bearing_speed(i) for i in idx],
+                               [s.bearings[i].cage_angle for i in idx])  # fmt: skip
 
     @property
     def _film_models(self) -> dict:
@@ -488,9 +618,10 @@ class SystemModel:
             for i, b in enumerate(self.system.bearings):
                 if b.model == "spring":
                     continue
-                kind = self._film_of(b)
-                cls = FiniteFilmBearings if kind == "finite" else FilmBearings
-                films[i] = cls([self._journal(b)], [self.bearing_speed(i)])
+                if b.rolling is not None:
+                    films[i] = self.rolling_group([i])
+                    continue
+                films[i] = self._film_group(self._film_kind(b), [i])
             self._films = films
         return self._films
 
@@ -506,6 +637,17 @@ class SystemModel:
                 out.append(self._film_models[i].static_equilibrium(0, loads[i]))
         return out
 
+    def bearing_length_scale(self, b: int) -> float:
+        """The length (m) that scales a bearing's convergence tests: a film bearing's
+        clearance; a rolling bearing's radial play or its static deflection, whichever
+        is larger (its play may be 0 or a preload); a spring's static deflection."""
+        spec = self.system.bearings[b]
+        if spec.model in ("short", "finite", "linear"):
+            return float(spec.clearance)
+        st = self.static.bearing_static[b]
+        play = abs(spec.clearance) if spec.rolling is not None else 0.0
+        return max(play, math.hypot(st.x0, st.y0), 1e-9)
+
     def bearing_model(self, linear: bool = False, statics=None, loads=None) -> MixedBearings:
         """The bearings: film forces (short/finite), and affine forces for the spring
         bearings, the ``linear`` ones (and every film bearing when ``linear``)."""
@@ -515,12 +657,12 @@ class SystemModel:
         films = self._film_groups(linear_all=linear)
         for kind, idx in films.items():
             if idx:
-                bearings = [self._journal(self.system.bearings[i]) for i in idx]
-                speeds = [self.bearing_speed(i) for i in idx]
-                cls = FiniteFilmBearings if kind == "finite" else FilmBearings
-                groups.append((np.array(idx), cls(bearings, speeds)))
-        affine = [i for i in range(len(self.system.bearings))
-                  if not any(i in v for v in films.values())]  # fmt: skip
+                groups.append((np.array(idx), self._film_group(kind, idx)))
+        rolling = self.rolling_indices()  # never linearised: a contact, not a film
+        if rolling:
+            groups.append((np.array(rolling), self.rolling_group(rolling)))
+        affine = [i for i in range(len(self.system.bearings)) if i not in rolling
+                  and not any(i in v for v in films.values())]  # fmt: skip
         if affine:
             f0, k, c, q0 = [], [], [], []
             for i in affine:
@@ -623,7 +765,7 @@ class SystemModel:
 
     def interface_tolerance(self) -> np.ndarray:
         """Newton tolerances: 1e-13 m (and /face width) on the meshes, 1e-10·C on film
-        journals, 1e-13 m on spring bearings."""
+        journals, 1e-13 m on spring and rolling-element bearings."""
         tol = np.empty(self.map.size)
         for m, p in enumerate(self.placements):
             c = self.map.mesh_columns(m)
@@ -631,7 +773,7 @@ class SystemModel:
             tol[c.start + 1] = 1e-13 / p.pair.face_width
         for b, br in enumerate(self.system.bearings):
             tol[self.map.bearing_columns(b)] = (
-                1e-13 if br.model == "spring" else 1e-10 * br.clearance
+                1e-13 if br.model == "spring" or br.rolling is not None else 1e-10 * br.clearance
             )
         return tol
 
