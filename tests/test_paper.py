@@ -408,3 +408,17 @@ def test_entry_stiffness_ratio_of_a_spur_pair_with_contact_ratio_between_one_and
     """Closed form: one pair in single contact, two in double contact, equal
     stiffness per unit length — the jump at entry is exactly 2."""
     assert entry_stiffness_ratio(SystemParameters()) == pytest.approx(2.0, rel=1e-12)
+
+
+def test_report_compares_journal_and_rolling_bearings_from_its_own_runs(tiny_paper):
+    """Issue 23: the section is there, its R is each run's summary, and its
+    mesh-frequency force is the harmonic of that run's bearing force."""
+    text = (tiny_paper / "report.md").read_text()
+    assert "## Journal bearings against rolling bearings" in text
+    numbers = json.loads((tiny_paper / "report.json").read_text())["rolling_bearings"]
+    for variant in ("journal", "ball", "roller"):
+        run = tiny_paper / "rolling" / variant
+        summary = json.loads((run / "summary.json").read_text())
+        assert summary["periods"] == tiny_plan().periods
+        assert numbers[variant]["R"] == summary["dynamic_factor"]
+        assert f"| {variant} | {summary['dynamic_factor']:.3f} | b1 |" in text

@@ -336,3 +336,18 @@ def test_rolling_and_grooved_bearings_through_their_fmus_equal_the_monolithic_ru
     st = rolling_force(rb, x, y, vx, vy, math.radians(10.0) + rb.cage_speed(700.0) * t)
     assert a[-1, head.index("b2_Fy")] == pytest.approx(st.fy, rel=1e-9)
     assert mono["eps_max"][0] is None  # no eccentricity ratio for a rolling bearing
+
+
+def test_the_reports_mesh_frequency_force_is_the_amplitude_of_that_harmonic():
+    """cosim.analysis.paper_rolling: a force with a mean, 30 N at the mesh frequency
+    in x and 40 N in y (phase-shifted), and 100 N at 3 times it reads 50 N at the
+    mesh frequency (√(30² + 40²)) over an integer number of periods, and 0 between."""
+    from cosim.analysis.paper_rolling import _harmonic
+
+    f = 2896.6
+    t = np.arange(64 * 32 + 1)[1:] / (32 * f)
+    fx = 2000 + 30 * np.cos(2 * np.pi * f * t + 0.3) + 100 * np.cos(6 * np.pi * f * t)
+    fy = -500 + 40 * np.sin(2 * np.pi * f * t)
+    amp = math.hypot(_harmonic(t, fx, f), _harmonic(t, fy, f))
+    assert amp == pytest.approx(50.0, rel=2e-3)
+    assert _harmonic(t, fx, 2 * f) < 0.05

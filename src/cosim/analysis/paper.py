@@ -281,6 +281,9 @@ def run_paper(
             low = low_speed.run_low_speed(
                 out_dir, plan.low_speed, plan.viscosity, client, progress=progress
             )
+    from cosim.analysis import paper_rolling  # issue 23: journal vs rolling bearings
+
+    paper_rolling.run_rolling(out_dir, plan)
     wall = time.perf_counter() - t0
     info = {
         "wall_time_s": wall,
@@ -1088,6 +1091,11 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
     if plan.low_speed is not None:
         L.extend(low_speed.report_lines(out_dir, plan.low_speed, plan.viscosity))
 
+    from cosim.analysis import paper_rolling  # issue 23: journal vs rolling bearings
+
+    rolling, rolling_numbers = paper_rolling.report_lines(out_dir, plan)
+    L.extend(rolling)
+
     add("## Engine cross-check at the reference point\n")
     if len(by_engine) > 1:
         add("| engine | R | p2p F1 (N) | p2p F3 (N) | ε_max 1 | wall time (s) |")
@@ -1128,6 +1136,7 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
             "score": [s, n],
             "viscosity_study": study_numbers,
             "short_vs_finite": film_numbers,
+            "rolling_bearings": rolling_numbers,
             "figures": {k: str(Path(v).relative_to(out_dir)) for k, v in figs.items()},
         },
     )
