@@ -189,6 +189,40 @@ def test_a_rotor_on_two_rolling_bearings_sinks_by_harriss_load_deflection_relati
     assert 0.1 < 0.5 * (1 - 4e-6 / -model.static.bearing_static[0].y0) < 0.45  # a partial zone
 
 
+def test_the_bearing_force_of_a_file_rings_at_the_varying_compliance_frequency():
+    """The same rotor (40 kg disc) on two 8-element bearings at 300 rad/s under
+    gravity, stepped by the monolithic engine for 0.6 s: the spectrum of each
+    bearing's vertical force after 0.1 s peaks at Z·f_cage, f_cage = f_s/2 (1 −
+    d cos α / D_p) = 21.0 Hz, within one bin (2 Hz); a cage at f_s/2 would put the
+    line 11 bins higher (190.99 Hz)."""
+    from cosim.physics.system.model import SystemStepper
+
+    data = tomllib.loads(HARRIS)
+    data["wheels"][0]["mass"] = 40.0
+    for b in data["bearings"]:
+        b.update(elements=8, clearance=0.0)
+    data["drive"]["speed"] = 300.0
+    data["solver"] = {"gravity": True, "steps_per_mesh_period": 128, "damping_ratio": 0.2}
+    model = SystemModel(parse_system(data))
+    stepper, bearings = SystemStepper(model), model.nonlinear_bearings
+    stepper.start(bearings)
+    n = int(0.6 / model.time_step)
+    force, time = np.zeros((n, 2)), np.zeros(n)
+    for k in range(n):
+        out = stepper.step(bearings)
+        force[k], time[k] = out.bearing_force[:, 1], out.time
+    keep = time > 0.1
+    freqs = np.fft.rfftfreq(int(keep.sum()), model.time_step)
+    for b in range(2):
+        f_pass = 8 * 300.0 / (4 * math.pi) * (1 - 0.012 / 0.1)
+        assert model.system.bearings[b].rolling.element_pass_frequency(300.0) == pytest.approx(
+            f_pass, rel=1e-14
+        )
+        y = force[keep, b] - force[keep, b].mean()
+        peak = freqs[np.argmax(np.abs(np.fft.rfft(y * np.hanning(y.size))))]
+        assert abs(peak - f_pass) <= freqs[1], b
+
+
 # ----------------------------------------------------- grooves against the calculator
 
 
