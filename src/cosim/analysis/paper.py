@@ -25,7 +25,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cosim.analysis import low_speed  # noqa: E402
+from cosim.analysis import low_speed, paper_helical  # noqa: E402
 from cosim.analysis.low_speed import LowSpeedPlan  # noqa: E402
 from cosim.analysis.observations import (  # noqa: E402
     AGREES,
@@ -281,6 +281,7 @@ def run_paper(
             low = low_speed.run_low_speed(
                 out_dir, plan.low_speed, plan.viscosity, client, progress=progress
             )
+        helical = paper_helical.run_section(out_dir, plan, client)  # issue 20, item 3
     wall = time.perf_counter() - t0
     info = {
         "wall_time_s": wall,
@@ -290,6 +291,7 @@ def run_paper(
         "skipped": outcome.skipped,
         "failed_this_call": outcome.failed,
         "low_speed": low,
+        "helical_mounts": helical,
         "workers": workers if scheduler is None else scheduler,
     }
     return write_report(out_dir, plan, info)
@@ -1087,6 +1089,9 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
     L.extend(study)
     if plan.low_speed is not None:
         L.extend(low_speed.report_lines(out_dir, plan.low_speed, plan.viscosity))
+    helical, helical_numbers, helical_figs = paper_helical.report_lines(out_dir, plan)
+    figs.update(helical_figs)
+    L.extend(helical)
 
     add("## Engine cross-check at the reference point\n")
     if len(by_engine) > 1:
@@ -1128,6 +1133,7 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
             "score": [s, n],
             "viscosity_study": study_numbers,
             "short_vs_finite": film_numbers,
+            "helical_mounts": helical_numbers,
             "figures": {k: str(Path(v).relative_to(out_dir)) for k, v in figs.items()},
         },
     )
