@@ -244,7 +244,8 @@ def run_variant(data: dict, run_dir: Path, periods: int) -> dict:
 
 
 def section_data(plan, elements: int | None = None, choice: MountChoice | None = None):
-    """{variant: system dict} at ``plan``'s reference point (a :class:`PaperPlan`)."""
+    """{variant: system dict} at the reference point of ``plan`` (a
+    :class:`~cosim.analysis.paper.PaperPlan`): its speed, torque, viscosity, unbalance."""
     base = at_point(
         paper_data(), plan.speed_ref, plan.torque_ref, plan.viscosity, plan.unbalance_ref
     )
@@ -425,11 +426,11 @@ def section_numbers(out_dir: Path, plan, elements: int | None = None) -> dict:
     return out
 
 
-def _change(a: float | None, b: float | None) -> str:
+def _change(a: float | None, b: float | None, form: str = ".3f", unit: str = "") -> str:
     """'from a to b (±x %)'."""
     if a is None or b is None:
-        return "(not available: a run was refused, see the table)"
-    return f"from {a:.3g} to {b:.3g} ({100 * (b - a) / a:+.0f} %)"
+        return "not available (a run was refused, see the table)"
+    return f"from {a:{form}}{unit} to {b:{form}}{unit} ({100 * (b - a) / a:+.0f} %)"
 
 
 def plot_section(numbers: dict, path: Path) -> Path:
@@ -463,7 +464,8 @@ def plot_section(numbers: dict, path: Path) -> Path:
             ax.bar(x - 0.4 + (j + 0.5) * width, vals, width, label=col)
         ax.set_ylabel("N")
         ax.set_title(title)
-        ax.legend(fontsize=7, ncol=len(cols))
+        ax.set_ylim(top=ax.get_ylim()[1] * 1.2)  # room for the legend
+        ax.legend(fontsize=7, ncol=len(cols), loc="upper center")
     for ax in axes:
         ax.set_xticks(x, [n.replace("_", "\n") for n in names], fontsize=7)
         for i, n in enumerate(names):
@@ -541,7 +543,7 @@ def report_lines(out_dir: Path, plan, elements: int | None = None):
         mounts = "pedestals" if e["mounted"] else "rigid"
         head = f"| {n} | {e['gear']} | {e['bearings']} | {mounts} |"
         if e["status"] != "ok":
-            reason = e["reason"].replace("|", "/").replace("\n", " ")[:160]
+            reason = e["reason"].split(";")[0].replace("|", "/").replace("\n", " ")[:240]
             L.append(f"{head} {e['status']}: {reason} |" + " |" * (2 * len(bearings) + 1))
             continue
         L.append(
@@ -559,19 +561,22 @@ def report_lines(out_dir: Path, plan, elements: int | None = None):
             return None
         return e[key] if sub is None else e[key][sub]
 
+    def total(a: str, b: str) -> str:
+        return _change(fig(a, "ground_mesh_N", "total"), fig(b, "ground_mesh_N", "total"),
+                       ".0f", " N")  # fmt: skip
+
     findings = []
     for bs, label in (("", "film bearings"), ("_lin", "linearised bearings")):
         findings.append(
             f"- Helical against spur, {label}, rigid ground: R "
             f"{_change(fig('spur' + bs, 'R'), fig('helical' + bs, 'R'))}; force to ground at "
-            f"f_m (total) {_change(fig('spur' + bs, 'ground_mesh_N', 'total'), fig('helical' + bs, 'ground_mesh_N', 'total'))}."  # noqa: E501
+            f"f_m (total) {total(f'spur{bs}', f'helical{bs}')}."
         )
         for gear in ("spur", "helical"):
             a, b = f"{gear}{bs}", f"{gear}{bs}_mounted"
             findings.append(
                 f"- Mounted against rigid, {gear}, {label}: R {_change(fig(a, 'R'), fig(b, 'R'))}; "
-                f"force to ground at f_m (total) "
-                f"{_change(fig(a, 'ground_mesh_N', 'total'), fig(b, 'ground_mesh_N', 'total'))}."
+                f"force to ground at f_m (total) {total(a, b)}."
             )
     L.extend(findings)
     L.append("")
