@@ -433,6 +433,26 @@ def _change(a: float | None, b: float | None, form: str = ".3f", unit: str = "")
     return f"from {a:{form}}{unit} to {b:{form}}{unit} ({100 * (b - a) / a:+.0f} %)"
 
 
+def _reference_check(out_dir: Path, plan, v: dict) -> list[str]:
+    """The spur variants, built from paper.toml, against the sweep's reference runs
+    (``SystemParameters``, the same point and periods) when ``out_dir/runs`` has them."""
+    pairs = (("spur", "nonlinear"), ("spur_lin", "linear"))
+    found = []
+    for name, bearing in pairs:
+        path = Path(out_dir) / "runs" / plan.reference(bearing).label() / "summary.json"
+        if v[name]["status"] == "ok" and path.exists():
+            ref = json.loads(path.read_text(encoding="utf-8"))["dynamic_factor"]
+            found.append(f"{name} R = {v[name]['R']:.10f} against the {bearing} reference "
+                         f"run's {ref:.10f}")  # fmt: skip
+    if not found:
+        return []
+    return [
+        "Cross-check: " + "; ".join(found) + " (the linearised springs differ from the "
+        "linear film model in the static journal position only: K⁻¹·W instead of the "
+        "film's equilibrium, which moves the operating centre distance).\n"
+    ]
+
+
 def plot_section(numbers: dict, path: Path) -> Path:
     """Bars per variant: R, peak-to-peak |F| per bearing, mesh-frequency force to
     ground per bearing and in total."""
@@ -580,6 +600,8 @@ def report_lines(out_dir: Path, plan, elements: int | None = None):
             )
     L.extend(findings)
     L.append("")
+    if elements is None:
+        L.extend(_reference_check(out_dir, plan, v))
     figs = {}
     if any(e["status"] == "ok" for e in v.values()):
         path = plot_section(num, out_dir / "fig_helical_mounts.png")
