@@ -373,6 +373,7 @@ def geometry(mesh: dict) -> dict:
         "normal_pressure_angle_deg": math.degrees(p.pressure_angle),
         "transverse_pressure_angle_deg": math.degrees(p.transverse_pressure_angle),
         "centre_distance_m": p.centre_distance,
+        "face_width_m": p.face_width,
         "transverse_contact_ratio": p.contact_ratio,
         "overlap_ratio": p.overlap_ratio,
         "total_contact_ratio": p.total_contact_ratio,
@@ -528,7 +529,8 @@ def report_lines(out_dir: Path, plan, elements: int | None = None):
         f"{gs['transverse_contact_ratio']:.6f}) with β = {gh['helix_angle_deg']:.3f}° "
         f"(m_n = {gh['normal_module_m'] * 1e3:.4f} mm, α_n = "
         f"{gh['normal_pressure_angle_deg']:.3f}°), so that ε_β = b sin β / (π m_n) = "
-        f"{gh['overlap_ratio']:.6f} over b = 40 mm (ε_γ = {gh['total_contact_ratio']:.3f}); "
+        f"{gh['overlap_ratio']:.6f} over b = {gh['face_width_m'] * 1e3:g} mm "
+        f"(ε_γ = {gh['total_contact_ratio']:.3f}); "
         "the mesh stiffness is ISO 6336's for each pair. Mounted: each bearing on its own "
         f"pedestal of {mo['mass_kg']:g} kg, {mo['stiffness_N_per_m']:.3g} N/m and "
         f"{mo['damping_N_s_per_m']:.3g} N·s/m in x and y (alone: "
@@ -600,6 +602,15 @@ def report_lines(out_dir: Path, plan, elements: int | None = None):
             )
     L.extend(findings)
     L.append("")
+    mounted = [n for n in names if v[n]["status"] == "ok" and v[n].get("pedestal_mesh_um")]
+    if mounted:
+        L.append("Pedestal displacement at f_m, √(|x̂|² + |ŷ|²) (µm; the housing vibration):\n")
+        L.append("| variant | " + " | ".join(bearings) + " |")
+        L.append("|---" * (1 + len(bearings)) + "|")
+        for n in mounted:
+            amp = v[n]["pedestal_mesh_um"]
+            L.append(f"| {n} | " + " | ".join(f"{amp[b]:.3f}" for b in bearings) + " |")
+        L.append("")
     if elements is None:
         L.extend(_reference_check(out_dir, plan, v))
     figs = {}
