@@ -25,7 +25,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cosim.analysis import low_speed  # noqa: E402
+from cosim.analysis import low_speed, paper_helical  # noqa: E402
 from cosim.analysis.low_speed import LowSpeedPlan  # noqa: E402
 from cosim.analysis.observations import (  # noqa: E402
     AGREES,
@@ -281,6 +281,7 @@ def run_paper(
             low = low_speed.run_low_speed(
                 out_dir, plan.low_speed, plan.viscosity, client, progress=progress
             )
+        helical = paper_helical.run_section(out_dir, plan, client)  # issue 20, item 3
     from cosim.analysis import paper_rolling  # issue 23: journal vs rolling bearings
 
     paper_rolling.run_rolling(out_dir, plan)
@@ -293,6 +294,7 @@ def run_paper(
         "skipped": outcome.skipped,
         "failed_this_call": outcome.failed,
         "low_speed": low,
+        "helical_mounts": helical,
         "workers": workers if scheduler is None else scheduler,
     }
     return write_report(out_dir, plan, info)
@@ -1090,6 +1092,9 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
     L.extend(study)
     if plan.low_speed is not None:
         L.extend(low_speed.report_lines(out_dir, plan.low_speed, plan.viscosity))
+    helical, helical_numbers, helical_figs = paper_helical.report_lines(out_dir, plan)
+    figs.update(helical_figs)
+    L.extend(helical)
 
     from cosim.analysis import paper_rolling  # issue 23: journal vs rolling bearings
 
@@ -1137,6 +1142,7 @@ def write_report(out_dir: Path, plan: PaperPlan, info: dict | None = None) -> Pa
             "viscosity_study": study_numbers,
             "short_vs_finite": film_numbers,
             "rolling_bearings": rolling_numbers,
+            "helical_mounts": helical_numbers,
             "figures": {k: str(Path(v).relative_to(out_dir)) for k, v in figs.items()},
         },
     )
