@@ -17,7 +17,12 @@ Parameters: ``tolerance`` (the master's relative interface tolerance) and
 bearing component NAME: NAME_x, NAME_y, NAME_vx, NAME_vy (journal motion),
 NAME_Fx, NAME_Fy (film force on the journal, converged), NAME_eps
 (eccentricity ratio); mesh_force, transmission_error; coupling_iterations
-(of the last Newmark step). No inputs: the structure's inputs the SSP leaves
+(of the last Newmark step). The SSP of a system file (``cosim build --system``,
+a SystemStructure component) runs as ``cosim run`` runs it
+(:class:`cosim.composite_file.FileCoupledSystem`): NAME is then each of the
+file's bearings (a spring bearing: no NAME_eps, its force −K q − C q̇), and
+each mesh M gives M_force and M_transmission_error (a mesh named ``mesh``:
+mesh_force, transmission_error). No inputs: the structure's inputs the SSP leaves
 unconnected (today none) would become inputs.
 
 The FMU state (fmi2Get/SetFMUstate, serialisable) is the whole system's: the
@@ -35,6 +40,7 @@ from cosim_fmu_bootstrap import release, use_bundled  # noqa: E402
 sys.path.pop(0)
 _ADDED = use_bundled(__file__)
 
+import numpy as np  # noqa: E402
 from pythonfmu import DefaultExperiment, Fmi2Slave  # noqa: E402
 from pythonfmu.enums import Fmi2Status  # noqa: E402
 
@@ -42,6 +48,7 @@ from cosim.composite import (  # noqa: E402
     COUPLING_CODES,
     SYSTEM_FILE,
     CoupledSystem,
+    coupled_system,
     open_system,
     system_interface,
     system_time_step,
@@ -96,12 +103,13 @@ class GearTransmission(Fmi2Slave):
             for j, q in enumerate(("Fx", "Fy")):
                 ports.output(f"{name}_{q}", "N", f"{name}: film force on the journal ({q[1]})",
                              self._force_getter(b, j))  # fmt: skip
-            ports.output(f"{name}_eps", "1", f"{name}: eccentricity ratio |(x, y)|/C",
-                         self._eps_getter(b))  # fmt: skip
-        ports.output("mesh_force", "N", "gear mesh force",
-                     lambda: self._started().mesh_force)  # fmt: skip
-        ports.output("transmission_error", "m", "transmission error",
-                     lambda: self._started().transmission_error)  # fmt: skip
+            if interface.film is None or interface.film[b]:  # (a spring bearing: no C)
+                ports.output(f"{name}_eps", "1", f"{name}: eccentricity ratio |(x, y)|/C",
+                             self._eps_getter(b))  # fmt: skip
+        for m, (force, te) in enumerate(interface.meshes):
+            what = "gear mesh" if len(interface.meshes) == 1 else f"mesh {force[:-6]}"
+            ports.output(force, "N", f"{what}: mesh force", self._mesh_getter(m, 0))
+            ports.output(te, "m", f"{what}: transmission error", self._mesh_getter(m, 1))
         ports.output("coupling_iterations", "1", "coupling iterations of the last Newmark step",
                      lambda: float(self._started().iterations))  # fmt: skip
         ports.initial_depends_on_inputs = False
@@ -126,6 +134,14 @@ class GearTransmission(Fmi2Slave):
     def _eps_getter(self, b: int):
         return lambda: float(self._started().eps[b])
 
+    def _mesh_getter(self, m: int, j: int):
+        def getter() -> float:
+            system = self._started()
+            value = system.mesh_force if j == 0 else system.transmission_error
+            return float(np.atleast_1d(value)[m])
+
+        return getter
+
     # -- the system ----------------------------------------------------------
 
     def _started(self) -> CoupledSystem:
@@ -139,7 +155,7 @@ class GearTransmission(Fmi2Slave):
                 raise CosimError(message)
             try:
                 coupling, tolerance = COUPLING_CODES[code], float(self._tolerance)
-                self._system = CoupledSystem(self._spec, coupling, tolerance)
+                self._system = coupled_system(self._spec, coupling, tolerance)
             except CosimError as err:
                 self.log(f"{self.instance_name}: {err}", Fmi2Status.error)
                 raise

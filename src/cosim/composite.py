@@ -44,17 +44,48 @@ COUPLING_CODES = ("newton", "aitken", "iqn-ils", "explicit")
 
 @dataclass(frozen=True)
 class SystemInterface:
-    """What the composite FMU offers of a system: the bearing component names
-    (bearing 1 first) and the structure component's name."""
+    """What the composite FMU offers of a system.
+
+    Attributes:
+        bearings: the bearing names, in the order of the outputs (a paper SSP: its
+            bearing component names, bearing 1 first; a system file's SSP: the
+            file's bearing names).
+        structure: the structure component's name.
+        meshes: per mesh, the names of its force (N) and transmission error (m).
+        film: per bearing, whether it has a clearance (an ``_eps`` output); None: all.
+    """
 
     bearings: tuple[str, ...]
     structure: str
+    meshes: tuple[tuple[str, str], ...] = (("mesh_force", "transmission_error"),)
+    film: tuple[bool, ...] | None = None
+
+
+def is_file_system(spec) -> bool:
+    """Whether a loaded SSP is a system file's (a SystemStructure component)."""
+    from cosim.fmi.system_file import SYSTEM_FMU
+
+    return any(c.model_description.modelName == SYSTEM_FMU for c in spec.components.values())
 
 
 def system_interface(spec) -> SystemInterface:
     """The interface of a loaded SSP system (:class:`SystemInterface`)."""
+    if is_file_system(spec):
+        from cosim.composite_file import file_interface
+
+        return file_interface(spec)
     roles = identify_roles(spec)
     return SystemInterface(roles.bearings, roles.structure)
+
+
+def coupled_system(spec, coupling: str = "newton", tolerance: float = 1e-9) -> CoupledSystem:
+    """The system of a loaded SSP, instantiated and started: a :class:`CoupledSystem`
+    (a system file's SSP: :class:`cosim.composite_file.FileCoupledSystem`)."""
+    if is_file_system(spec):
+        from cosim.composite_file import FileCoupledSystem
+
+        return FileCoupledSystem(spec, coupling, tolerance)
+    return CoupledSystem(spec, coupling, tolerance)
 
 
 @dataclass(frozen=True)
@@ -64,20 +95,25 @@ class SystemOutputs:
     time: float
     motion: np.ndarray
     forces: np.ndarray
-    mesh_force: float
-    transmission_error: float
+    mesh_force: float | np.ndarray
+    transmission_error: float | np.ndarray
     iterations: int
     clearances: np.ndarray
 
     @property
     def eps(self) -> np.ndarray:
-        """Eccentricity ratio |(x, y)|/C of each journal (4,)."""
+        """Eccentricity ratio |(x, y)|/C of each journal (N,)."""
         return np.hypot(self.motion[:, 0], self.motion[:, 1]) / self.clearances
 
 
 def system_time_step(spec) -> float:
     """The structure's Newmark step Δt (s) from the system's structure parameters."""
     from cosim.fmi.system import system_parameters
+
+    if is_file_system(spec):
+        from cosim.composite_file import file_time_step
+
+        return file_time_step(spec)
 
     structure = identify_roles(spec).structure
     return system_parameters(dict(spec.components[structure].parameters)).time_step
@@ -180,8 +216,7 @@ class CoupledSystem:
         self.clearances = run.clearances
         self.time = 0.0
         self.iterations = 0
-        self.forces = np.array(forces, dtype=float)
-        self._read_structure()
+        self._accept(forces)
 
     def _read_structure(self) -> None:
         self.motion = self.structure.interface_outputs()
@@ -189,7 +224,7 @@ class CoupledSystem:
 
     @property
     def eps(self) -> np.ndarray:
-        """Eccentricity ratio |(x, y)|/C of each journal (4,)."""
+        """Eccentricity ratio |(x, y)|/C of each journal (N,)."""
         return np.hypot(self.motion[:, 0], self.motion[:, 1]) / self.clearances
 
     def outputs(self) -> SystemOutputs:
@@ -214,10 +249,14 @@ class CoupledSystem:
         for k in range(count):
             t = start + k * h
             self.master.step(t, h)
-            self.forces = self.master.last_forces.copy()
             self.iterations = self.master.last_iterations
             self.time = start + (k + 1) * h if k + 1 < count else start + step_size
-            self._read_structure()
+            self._accept(self.master.last_forces)
+
+    def _accept(self, film_forces: np.ndarray) -> None:
+        """The outputs after an accepted step: the converged forces, the structure's motion."""
+        self.forces = np.array(film_forces, dtype=float)
+        self._read_structure()
 
     # -- state ---------------------------------------------------------------
 
@@ -289,6 +328,8 @@ __all__ = [
     "SYSTEM_FILE",
     "SystemInterface",
     "SystemOutputs",
+    "coupled_system",
+    "is_file_system",
     "open_system",
     "system_interface",
     "system_time_step",

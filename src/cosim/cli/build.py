@@ -26,10 +26,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--composite",
         type=Path,
+        nargs="?",
+        const=True,
         metavar="SYSTEM.ssp",
         help="instead, build one FMU GearTransmission.fmu in --out holding the whole SSP system "
         "(its FMUs and parameter values) and running the cosim master in each doStep; prints "
-        "its path",
+        "its path. SYSTEM may be a system file FILE.toml (or give --composite --system "
+        "FILE.toml): its SSP is built first, into a temporary folder",
     )
     p.add_argument(
         "--system",
@@ -46,14 +49,27 @@ def run(args: argparse.Namespace) -> int:
     """Build all FMUs (or, with --composite, the composite FMU); returns the exit status."""
     from cosim.fmi.build import run as build_run
 
-    if args.composite is not None and getattr(args, "system", None) is not None:
+    composite, system = args.composite, getattr(args, "system", None)
+    if composite is True:  # a bare --composite: of --system FILE.toml
+        if system is None:
+            from cosim.errors import InputError
+
+            raise InputError(
+                "cosim build --composite: give the system, --composite SYSTEM.ssp, "
+                "--composite FILE.toml or --composite --system FILE.toml"
+            )
+        composite, system = system, None
+    if composite is not None and system is not None:
         from cosim.errors import InputError
 
-        raise InputError("cosim build: give --composite SYSTEM.ssp or --system FILE.toml, not both")
-    if args.composite is not None:
+        raise InputError(
+            "cosim build: give --composite SYSTEM.ssp (or FILE.toml) or --system FILE.toml, "
+            "not both (--composite --system FILE.toml builds the composite of the file)"
+        )
+    if composite is not None:
         from cosim.fmi.composite_build import build_composite
 
-        built = build_composite(args.composite, args.out, validate=not args.no_validate)
+        built = build_composite(composite, args.out, validate=not args.no_validate)
         print(built.path)
         return 0
 

@@ -1,6 +1,8 @@
 """Build the composite FMU ``GearTransmission``: a whole SSP system as one FMU.
 
 ``cosim build --composite SYSTEM.ssp --out DIR`` writes ``DIR/GearTransmission.fmu``
+(``--composite FILE.toml`` or ``--composite --system FILE.toml``: a system file's
+SSP, built first into a temporary folder)
 (slave script ``fmus/cosim_composite_fmu.py``): pythonfmu with the ``cosim``
 package, the bootstrap and the SSP archive (as ``resources/system.ssp``, its
 FMUs and .ssv values inside) in the resources; then, as for the project's
@@ -50,26 +52,42 @@ def _ports(script: Path, resources: Path):
 
 
 def build_composite(system: Path | str, out_dir: Path | str, validate: bool = True) -> BuiltFMU:
-    """Build ``out_dir/GearTransmission.fmu`` from the SSP archive ``system``.
+    """Build ``out_dir/GearTransmission.fmu`` from the SSP archive ``system``, or from a
+    system file ``FILE.toml``: its SSP is built first (``cosim build --system``, into a
+    temporary folder) and that archive goes into the composite.
 
     Raises:
-        InputError: the system is not an .ssp archive, or not one ``cosim run``
-            accepts (the message of :func:`cosim.io.ssp.load_system` /
-            :func:`cosim.cosimulation.identify_roles`).
+        InputError: the system is not an .ssp archive or a .toml system file, or not
+            one ``cosim run`` accepts (the message of :func:`cosim.io.ssp.load_system`,
+            :func:`cosim.cosimulation.identify_roles` or the system file's parser).
         BuildError: pythonfmu failed, or fmpy validation found problems.
     """
+    system = Path(system)
+    if not system.is_file():
+        raise InputError(
+            f"{system}: no such file (cosim build --composite needs an .ssp archive or a "
+            "system file FILE.toml)"
+        )
+    suffix = system.suffix.lower()
+    if suffix not in (".ssp", ".toml"):
+        raise InputError(
+            f"{system}: cosim build --composite needs an .ssp archive (the system's FMUs and "
+            "parameter values inside it) or a system file FILE.toml; pack a bare .ssd first"
+        )
+    if suffix == ".ssp":
+        return _build_from_ssp(system, Path(out_dir), validate)
+    from cosim.fmi.system_build import build_system
+
+    with tempfile.TemporaryDirectory() as tmp:
+        ssp = build_system(system, Path(tmp), validate)
+        return _build_from_ssp(Path(ssp), Path(out_dir), validate)
+
+
+def _build_from_ssp(system: Path, out_dir: Path, validate: bool) -> BuiltFMU:
     from pythonfmu.builder import FmuBuilder
 
     from cosim.composite import open_system, system_interface
 
-    system, out_dir = Path(system), Path(out_dir)
-    if not system.is_file():
-        raise InputError(f"{system}: no such file (cosim build --composite needs an .ssp archive)")
-    if system.suffix.lower() != ".ssp":
-        raise InputError(
-            f"{system}: cosim build --composite needs an .ssp archive (the system's FMUs and "
-            "parameter values inside it); pack a bare .ssd first"
-        )
     system_interface(open_system(system))  # checked as cosim run checks it
     start = time.perf_counter()
     script = fmus_dir() / COMPOSITE_SCRIPT
