@@ -8,7 +8,9 @@ them alike), medians of the CPU time (user + system of the finished child):
   same archive, the same mesh periods;
 - start-up in a fresh extraction folder (fmpy extracts anew at every launch)
   after the first launch: ``fmpy simulate`` of one Newmark step, the composite
-  against the structure FMU alone.
+  against the structure FMU alone;
+- the same cost pair for the composite of the double-reduction system file
+  (``--system-periods`` of its fastest mesh) against ``cosim run`` on its SSP.
 
 docs/guide/composite-fmu.md quotes farm-bench's figures of the same pairs.
 """
@@ -23,12 +25,16 @@ import sys
 import tempfile
 from pathlib import Path
 
+from cosim.composite import open_system, system_time_step
 from cosim.fmi.build import ensure_built
 from cosim.fmi.composite_build import build_composite
 from cosim.io.ssp_pack import paper_system_path
 from cosim.physics.structure import SystemParameters
+from cosim.system_cosim import system_ssp_path
 
 BIN = Path(sys.executable).parent
+REPO = Path(__file__).resolve().parents[1]
+EXAMPLE = REPO / "examples" / "double_reduction" / "double_reduction.toml"
 
 
 def cpu_seconds(command: list[str]) -> float:
@@ -45,13 +51,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--periods", type=int, default=32, help="mesh periods (default 32)")
     parser.add_argument("--rounds", type=int, default=5, help="rounds (default 5)")
+    parser.add_argument("--system-periods", type=int, default=8,
+                        help="mesh periods of the double-reduction system (default 8)")  # fmt: skip
     args = parser.parse_args()
     h = SystemParameters().time_step
     steps = args.periods * SystemParameters().steps_per_mesh_period
     ssp = paper_system_path()
     structure = ensure_built()["GearShaftStructure"]
+    file_ssp = system_ssp_path(EXAMPLE)
     with tempfile.TemporaryDirectory() as tmp:
         composite = build_composite(ssp, Path(tmp) / "composite").path
+        file_composite = build_composite(file_ssp, Path(tmp) / "file_composite").path
+        file_h = system_time_step(open_system(file_ssp))
+        file_steps = args.system_periods * 32  # (the example's steps_per_mesh_period)
 
         def fmpy(fmu: Path, stop: float, interval: float) -> list[str]:
             return [str(BIN / "fmpy"), "simulate", str(fmu), "--stop-time", repr(stop),
@@ -64,6 +76,10 @@ def main() -> None:
                           "--periods", str(args.periods), "--out", str(Path(tmp) / "run")],
             "composite start": fmpy(composite, h, h),
             "structure start": fmpy(structure, h, h),
+            "file composite": fmpy(file_composite, file_steps * file_h, 4 * file_h),
+            "file cosim run": [str(BIN / "cosim"), "run", str(file_ssp), "--coupling", "newton",
+                               "--periods", str(args.system_periods), "--out",
+                               str(Path(tmp) / "file_run")],
         }  # fmt: skip
         for command in runs.values():  # the first launch (numba's cache) is not counted
             cpu_seconds(command)
@@ -81,6 +97,12 @@ def main() -> None:
         f"start-up to one step, fresh extraction folder: composite {med['composite start']:.2f} s "
         f"CPU vs GearShaftStructure alone {med['structure start']:.2f} s, ratio "
         f"{med['composite start'] / med['structure start']:.2f}"
+    )
+    print(
+        f"composite FMU of the double-reduction system file, {args.system_periods} mesh "
+        f"periods (H = 4 dt) vs cosim run --coupling newton on its SSP: CPU "
+        f"{med['file composite']:.2f} s vs {med['file cosim run']:.2f} s, ratio "
+        f"{med['file composite'] / med['file cosim run']:.2f}"
     )
 
 

@@ -79,8 +79,11 @@ class GearTransmission(Fmi2Slave):
         super().__init__(**kwargs)
         self._spec = open_system(Path(self.resources) / SYSTEM_FILE)
         interface = system_interface(self._spec)
-        dt = system_time_step(self._spec)
-        self.default_experiment = DefaultExperiment(0.0, 128 * dt, dt)
+        if not (Path(self.resources).parent / "modelDescription.xml").is_file():
+            # building (pythonfmu reads the default experiment from this instance); an
+            # importer never reads it, and a system file's Δt costs a model build
+            dt = system_time_step(self._spec)
+            self.default_experiment = DefaultExperiment(0.0, 128 * dt, dt)
         self._tolerance = 1e-9
         self._coupling = 0
         self._system = None

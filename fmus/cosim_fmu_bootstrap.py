@@ -15,9 +15,10 @@ every launch (about 7 s). The bundled ``cosim`` is therefore imported from a
 copy in the user's cache, ``$COSIM_CACHE/bundles/cosim-<id>`` (default
 ``~/.cache/cosim``), where ``<id>`` is the SHA-256 of the bundled sources that
 the build writes to ``resources/cosim_bundle_id.txt``: one copy per content,
-made once (copied to a temporary folder, then renamed into place), whose
-``__pycache__`` keeps numba's machine code for every later launch. Where the
-cache cannot be written, the resources' own copy is used.
+made once (copied to a temporary folder, compiled to bytecode, then renamed
+into place), whose ``__pycache__`` keeps the bytecode and numba's machine code
+for every later launch. Where the cache cannot be written, the resources' own
+copy is used.
 """
 
 import os
@@ -50,6 +51,7 @@ def bundle_folder(resources: Path) -> Path:
         root.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(dir=root, prefix=".copy-"))
         shutil.copytree(resources / "cosim", tmp / "cosim")
+        _compile(tmp / "cosim")
         os.rename(tmp, target)  # atomic: nobody imports a half-copied package
         tmp = None
     except OSError:
@@ -58,6 +60,19 @@ def bundle_folder(resources: Path) -> Path:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
     return target if (target / "cosim" / "__init__.py").is_file() else resources
+
+
+def _compile(package: Path) -> None:
+    """Write the copy's bytecode once: under PYTHONDONTWRITEBYTECODE (common in
+    containers, set on the machine of the project's measurements) Python would
+    otherwise compile the bundled cosim's modules from source at every launch (about
+    0.1 s of CPU). The .pyc record the sources' times, which the copy keeps."""
+    import compileall
+
+    try:
+        compileall.compile_dir(str(package), quiet=2)
+    except Exception:  # noqa: BLE001 - the bytecode is an optimisation only
+        pass
 
 
 def use_bundled(script: str) -> str:

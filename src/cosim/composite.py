@@ -22,6 +22,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -78,14 +79,31 @@ def system_interface(spec) -> SystemInterface:
     return SystemInterface(roles.bearings, roles.structure)
 
 
-def coupled_system(spec, coupling: str = "newton", tolerance: float = 1e-9) -> CoupledSystem:
-    """The system of a loaded SSP, instantiated and started: a :class:`CoupledSystem`
-    (a system file's SSP: :class:`cosim.composite_file.FileCoupledSystem`)."""
-    if is_file_system(spec):
-        from cosim.composite_file import FileCoupledSystem
+@lru_cache(maxsize=1)
+def _blas_controller():
+    from threadpoolctl import ThreadpoolController
 
-        return FileCoupledSystem(spec, coupling, tolerance)
-    return CoupledSystem(spec, coupling, tolerance)
+    return ThreadpoolController()
+
+
+def single_threaded_blas():
+    """A context in which BLAS runs on one thread (restored after). The matrices of
+    the set-up and of a step are a few hundred wide at most: BLAS threads only
+    contend for the cores (OpenBLAS's spinning threads cost the composite's start
+    about 0.1 s of CPU), as in :class:`cosim.physics.structure.GearShaftModel`."""
+    return _blas_controller().limit(limits=1, user_api="blas")
+
+
+def coupled_system(spec, coupling: str = "newton", tolerance: float = 1e-9) -> CoupledSystem:
+    """The system of a loaded SSP, instantiated and started (BLAS on one thread): a
+    :class:`CoupledSystem` (a system file's SSP:
+    :class:`cosim.composite_file.FileCoupledSystem`)."""
+    with single_threaded_blas():
+        if is_file_system(spec):
+            from cosim.composite_file import FileCoupledSystem
+
+            return FileCoupledSystem(spec, coupling, tolerance)
+        return CoupledSystem(spec, coupling, tolerance)
 
 
 @dataclass(frozen=True)
@@ -245,6 +263,10 @@ class CoupledSystem:
         if count == 0:
             self.time += step_size
             return
+        with single_threaded_blas():
+            self._advance(count, h, step_size)
+
+    def _advance(self, count: int, h: float, step_size: float) -> None:
         start = self.time
         for k in range(count):
             t = start + k * h
@@ -330,6 +352,7 @@ __all__ = [
     "SystemOutputs",
     "coupled_system",
     "is_file_system",
+    "single_threaded_blas",
     "open_system",
     "system_interface",
     "system_time_step",
