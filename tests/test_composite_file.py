@@ -4,7 +4,8 @@
 temporary folder and the composite GearTransmission around it. The reference
 is ``cosim run --coupling newton`` on the very archive the composite carries
 (its resources/system.ssp, run by the function ``cosim run`` calls for a
-system SSP); fmpy's ``simulate`` command and its FMU2Slave drive the composite.
+system SSP); fmpy's ``simulate`` command, its FMU2Slave and OMSimulator drive
+the composite.
 Agreement is asked to 1e-6·C of the smallest clearance: the explicit coupling
 is 1.3e-3·C off the iterated one after these two mesh periods (a test below),
 a bearing at the wrong parameters or a mesh's outputs swapped far more (seen:
@@ -23,10 +24,12 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
+from shared_tools import tool
 
 from cosim.system_cosim import simulate_system_ssp
 
 REPO = Path(__file__).resolve().parents[1]
+HOSTS = Path(__file__).resolve().parent / "hosts"
 EXAMPLE = REPO / "examples" / "double_reduction" / "double_reduction.toml"
 PERIODS = 2  # of the fastest mesh, 32 steps each
 FILM = ["in_a", "in_b", "mid_a", "mid_b"]  # short, short, finite, finite
@@ -184,6 +187,30 @@ def test_fmu2slave_of_a_system_file_composite_at_4dt_equals_cosim_run_and_restor
     fmu.freeInstance()
 
 
+def test_omsimulator_runs_the_system_file_composite_as_cosim_run_newton(
+    composite, reference, tmp_path
+):
+    """OMSimulator's Python API puts the composite into an SSP of its own and runs it
+    with its fixed-step master at 4Δt (one exchange per step): every journal equals
+    cosim run's iterated coupling to 1e-6·C at every communication point."""
+    folder = tool("omsimulator")
+    h = _time_step(reference)
+    steps = len(reference["time"]) - 1
+    result = tmp_path / "oms.csv"
+    done = subprocess.run(
+        [sys.executable, str(HOSTS / "oms_fmu.py"), str(folder), str(composite),
+         repr(steps * h), repr(4 * h), str(result)],
+        capture_output=True, text=True, cwd=tmp_path, timeout=600,
+    )  # fmt: skip
+    if done.returncode == 3:
+        pytest.skip(done.stderr.strip().splitlines()[-1])
+    assert done.returncode == 0, (done.stdout + done.stderr)[-3000:]
+    series = {k.split(".")[-1]: v for k, v in _columns(result).items()}
+    rows = np.rint(series["time"] / h).astype(int)
+    assert set(rows) == set(range(0, steps + 1, 4))  # (it writes some points twice)
+    assert _journal_error(series, reference, rows) < 1e-6
+
+
 def test_the_explicit_coupling_of_the_system_is_far_outside_the_tolerance(
     composite, reference, tmp_path
 ):
@@ -200,3 +227,14 @@ def test_cosim_build_composite_without_a_system_says_what_to_give(tmp_path, caps
     assert main(["build", "--composite", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "--composite --system FILE.toml" in err and "Traceback" not in err
+
+
+def test_cosim_build_composite_of_a_bad_system_file_exits_2_naming_it(tmp_path, capsys):
+    from cosim.cli import main
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "bad"\nbogus = 1\n')
+    assert main(["build", "--composite", str(bad), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "bad.toml" in err and "'bogus'" in err and "Traceback" not in err
+    assert not (tmp_path / "out" / "GearTransmission.fmu").exists()

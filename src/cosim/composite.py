@@ -10,8 +10,12 @@ the iterated coupling at every Newmark step, with its step control. A
 communication step H is cut as the structure FMU cuts it
 (:func:`cosim.stepping.communication_sub_steps`).
 
+The SSP of a system file (``cosim build --system``) runs as
+:class:`cosim.composite_file.FileCoupledSystem`, a subclass started as ``cosim
+run`` starts such an SSP; :func:`coupled_system` picks the class.
+
 The composite FMU (``fmus/cosim_composite_fmu.py``, ``cosim build --composite``)
-is a thin shell around this class. The state of the whole system — the inner
+is a thin shell around these classes. The state of the whole system — the inner
 FMUs' serialised states and the master's own (predictor history, coupling and
 convergence memory, kept bearing tangents) — can be saved and restored
 (:meth:`CoupledSystem.get_state`, :meth:`CoupledSystem.set_state`).

@@ -176,9 +176,5 @@ class FileCoupledSystem(CoupledSystem):
             )
         self.forces = forces
 
-    def _read_structure(self) -> None:  # (the base class's name; _accept reads all)
-        self.motion = self.structure.all_motion()
-        self.mesh_force, self.transmission_error = self.structure.monitors()
-
 
 __all__ = ["FileCoupledSystem", "file_interface", "file_time_step"]
