@@ -10,8 +10,12 @@ the iterated coupling at every Newmark step, with its step control. A
 communication step H is cut as the structure FMU cuts it
 (:func:`cosim.stepping.communication_sub_steps`).
 
+The SSP of a system file (``cosim build --system``) runs as
+:class:`cosim.composite_file.FileCoupledSystem`, a subclass started as ``cosim
+run`` starts such an SSP; :func:`coupled_system` picks the class.
+
 The composite FMU (``fmus/cosim_composite_fmu.py``, ``cosim build --composite``)
-is a thin shell around this class. The state of the whole system — the inner
+is a thin shell around these classes. The state of the whole system — the inner
 FMUs' serialised states and the master's own (predictor history, coupling and
 convergence memory, kept bearing tangents) — can be saved and restored
 (:meth:`CoupledSystem.get_state`, :meth:`CoupledSystem.set_state`).
@@ -22,6 +26,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -44,17 +49,65 @@ COUPLING_CODES = ("newton", "aitken", "iqn-ils", "explicit")
 
 @dataclass(frozen=True)
 class SystemInterface:
-    """What the composite FMU offers of a system: the bearing component names
-    (bearing 1 first) and the structure component's name."""
+    """What the composite FMU offers of a system.
+
+    Attributes:
+        bearings: the bearing names, in the order of the outputs (a paper SSP: its
+            bearing component names, bearing 1 first; a system file's SSP: the
+            file's bearing names).
+        structure: the structure component's name.
+        meshes: per mesh, the names of its force (N) and transmission error (m).
+        film: per bearing, whether it has a clearance (an ``_eps`` output); None: all.
+    """
 
     bearings: tuple[str, ...]
     structure: str
+    meshes: tuple[tuple[str, str], ...] = (("mesh_force", "transmission_error"),)
+    film: tuple[bool, ...] | None = None
+
+
+def is_file_system(spec) -> bool:
+    """Whether a loaded SSP is a system file's (a SystemStructure component)."""
+    from cosim.fmi.system_file import SYSTEM_FMU
+
+    return any(c.model_description.modelName == SYSTEM_FMU for c in spec.components.values())
 
 
 def system_interface(spec) -> SystemInterface:
     """The interface of a loaded SSP system (:class:`SystemInterface`)."""
+    if is_file_system(spec):
+        from cosim.composite_file import file_interface
+
+        return file_interface(spec)
     roles = identify_roles(spec)
     return SystemInterface(roles.bearings, roles.structure)
+
+
+@lru_cache(maxsize=1)
+def _blas_controller():
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
+
+
+def single_threaded_blas():
+    """A context in which BLAS runs on one thread (restored after). The matrices of
+    the set-up and of a step are a few hundred wide at most: BLAS threads only
+    contend for the cores (OpenBLAS's spinning threads cost the composite's start
+    about 0.1 s of CPU), as in :class:`cosim.physics.structure.GearShaftModel`."""
+    return _blas_controller().limit(limits=1, user_api="blas")
+
+
+def coupled_system(spec, coupling: str = "newton", tolerance: float = 1e-9) -> CoupledSystem:
+    """The system of a loaded SSP, instantiated and started (BLAS on one thread): a
+    :class:`CoupledSystem` (a system file's SSP:
+    :class:`cosim.composite_file.FileCoupledSystem`)."""
+    with single_threaded_blas():
+        if is_file_system(spec):
+            from cosim.composite_file import FileCoupledSystem
+
+            return FileCoupledSystem(spec, coupling, tolerance)
+        return CoupledSystem(spec, coupling, tolerance)
 
 
 @dataclass(frozen=True)
@@ -64,20 +117,25 @@ class SystemOutputs:
     time: float
     motion: np.ndarray
     forces: np.ndarray
-    mesh_force: float
-    transmission_error: float
+    mesh_force: float | np.ndarray
+    transmission_error: float | np.ndarray
     iterations: int
     clearances: np.ndarray
 
     @property
     def eps(self) -> np.ndarray:
-        """Eccentricity ratio |(x, y)|/C of each journal (4,)."""
+        """Eccentricity ratio |(x, y)|/C of each journal (N,)."""
         return np.hypot(self.motion[:, 0], self.motion[:, 1]) / self.clearances
 
 
 def system_time_step(spec) -> float:
     """The structure's Newmark step Δt (s) from the system's structure parameters."""
     from cosim.fmi.system import system_parameters
+
+    if is_file_system(spec):
+        from cosim.composite_file import file_time_step
+
+        return file_time_step(spec)
 
     structure = identify_roles(spec).structure
     return system_parameters(dict(spec.components[structure].parameters)).time_step
@@ -180,8 +238,7 @@ class CoupledSystem:
         self.clearances = run.clearances
         self.time = 0.0
         self.iterations = 0
-        self.forces = np.array(forces, dtype=float)
-        self._read_structure()
+        self._accept(forces)
 
     def _read_structure(self) -> None:
         self.motion = self.structure.interface_outputs()
@@ -189,7 +246,7 @@ class CoupledSystem:
 
     @property
     def eps(self) -> np.ndarray:
-        """Eccentricity ratio |(x, y)|/C of each journal (4,)."""
+        """Eccentricity ratio |(x, y)|/C of each journal (N,)."""
         return np.hypot(self.motion[:, 0], self.motion[:, 1]) / self.clearances
 
     def outputs(self) -> SystemOutputs:
@@ -210,14 +267,22 @@ class CoupledSystem:
         if count == 0:
             self.time += step_size
             return
+        with single_threaded_blas():
+            self._advance(count, h, step_size)
+
+    def _advance(self, count: int, h: float, step_size: float) -> None:
         start = self.time
         for k in range(count):
             t = start + k * h
             self.master.step(t, h)
-            self.forces = self.master.last_forces.copy()
             self.iterations = self.master.last_iterations
             self.time = start + (k + 1) * h if k + 1 < count else start + step_size
-            self._read_structure()
+            self._accept(self.master.last_forces)
+
+    def _accept(self, film_forces: np.ndarray) -> None:
+        """The outputs after an accepted step: the converged forces, the structure's motion."""
+        self.forces = np.array(film_forces, dtype=float)
+        self._read_structure()
 
     # -- state ---------------------------------------------------------------
 
@@ -289,6 +354,9 @@ __all__ = [
     "SYSTEM_FILE",
     "SystemInterface",
     "SystemOutputs",
+    "coupled_system",
+    "is_file_system",
+    "single_threaded_blas",
     "open_system",
     "system_interface",
     "system_time_step",
