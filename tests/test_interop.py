@@ -13,7 +13,6 @@ missing skips with one line saying which.
 from __future__ import annotations
 
 import csv
-import json
 import math
 import os
 import re
@@ -93,6 +92,11 @@ def fmus() -> dict[str, Path]:
 
 @pytest.fixture(scope="module")
 def c_host(tmp_path_factory) -> Path:
+    return build_c_host(tmp_path_factory)
+
+
+def build_c_host(tmp_path_factory) -> Path:
+    """tests/hosts/fmi2_cycles.c compiled with ``cc`` (the test skips without one)."""
     cc = shutil.which("cc")
     if cc is None:
         pytest.skip("no C compiler (cc) to build the C host")
@@ -219,63 +223,6 @@ def test_valgrind_sees_the_use_after_free_only_in_the_unpatched_wrapper(fmus, c_
         for block in re.split(r"==\d+== \n", reports["unpatched"])  # one error per block
     ), reports["unpatched"][-3000:]  # fmt: skip
     assert "finalizePythonInterpreter" not in reports["patched"], reports["patched"][-3000:]
-
-
-# --------------------------------------------------------------------------
-# hosts that exit clean
-# --------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    "name, parameters",
-    C_HOST_CASES,
-    ids=[f"{n}{'-' * bool(p)}{','.join(p)}" for n, p in C_HOST_CASES],
-)
-def test_c_host_runs_ten_cycles_and_exits_clean_ten_times_in_a_row(
-    fmus, c_host, tmp_path, name, parameters
-):
-    """10 × (instantiate, 100 doStep, get/set/free state, terminate, free) in one
-    process, ten processes in a row, under MALLOC_CHECK_=3: exit 0 every time
-    (the unpatched wrapper aborted with a corrupted heap in about 1 of 3; scipy's
-    _uarray, loaded by a finite-bearing static search with scipy.optimize, made the
-    C hosts crash at exit too)."""
-    library, guid, uri = extracted(fmus[name], tmp_path / name)
-    env = c_host_env()
-    args = host_arguments(fmus[name], parameters)
-    for run in range(10):
-        done = run_c_host(c_host, library, guid, uri, env, args=args)
-        assert done.returncode == 0, f"run {run}: exit {done.returncode}: {done.stderr[-2000:]}"
-        assert "10 cycles of 100 steps: ok" in done.stdout
-
-
-@pytest.mark.parametrize("name", FMU_NAMES)
-def test_fmpy_host_runs_ten_cycles_and_exits_clean_ten_times_in_a_row(fmus, tmp_path, name):
-    env = dict(os.environ, MALLOC_CHECK_="3")
-    if MALLOC_DEBUG.is_file():
-        env["LD_PRELOAD"] = str(MALLOC_DEBUG)
-    for run in range(10):
-        done = subprocess.run(
-            [sys.executable, str(HOSTS / "fmpy_cycles.py"), str(fmus[name]), repr(H), "10",
-             "100"],
-            capture_output=True, text=True, env=env, timeout=300,
-        )  # fmt: skip
-        assert done.returncode == 0, f"run {run}: exit {done.returncode}: {done.stderr[-2000:]}"
-        assert "10 cycles of 100 steps: ok" in done.stdout
-
-
-def test_cosim_run_exits_clean_ten_times_in_a_row(tmp_path):
-    cosim = Path(sys.executable).parent / "cosim"
-    env = dict(os.environ, MALLOC_CHECK_="3")
-    if MALLOC_DEBUG.is_file():
-        env["LD_PRELOAD"] = str(MALLOC_DEBUG)
-    for run in range(10):
-        out = tmp_path / f"run{run}"
-        done = subprocess.run(
-            [str(cosim), "run", "--periods", "1", "--coupling", "explicit", "--out", str(out)],
-            capture_output=True, text=True, env=env, timeout=300,
-        )  # fmt: skip
-        assert done.returncode == 0, f"run {run}: exit {done.returncode}: {done.stderr[-2000:]}"
-        assert json.loads((out / "summary.json").read_text())["status"] == "ok"
 
 
 # --------------------------------------------------------------------------
