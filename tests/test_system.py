@@ -309,11 +309,13 @@ def test_cli_model_gives_a_system_files_facts_by_name(capsys):
     assert facts["natural_frequencies_hz"] == pytest.approx(ross["frequencies_hz"][:3], rel=1e-7)
 
 
-def test_cli_refuses_a_bearing_swap_through_a_system_files_fmus(tmp_path, capsys):
+def test_cli_refuses_a_rolling_bearing_swap_of_a_system_file(tmp_path, capsys):
+    """--bearing swaps a file's film bearings in both engines (tests/test_sweep_system.py);
+    the rolling-element swap is the paper SSP's only."""
     from cosim.cli import main
 
-    assert main(["run", str(PAPER), "--bearing", "finite", "--out", str(tmp_path)]) == 2
-    assert "--engine monolithic" in capsys.readouterr().err
+    assert main(["run", str(PAPER), "--bearing", "rolling", "--out", str(tmp_path)]) == 2
+    assert "nonlinear, linear, finite" in capsys.readouterr().err
 
 
 def test_a_journal_through_its_wall_is_named_after_the_file(example):

@@ -15,6 +15,14 @@ Per point, the client can also keep
   revolution of bearing 3 (``time_b3``, ``b3_*``), what the orbit figures need;
 - the run folder ``runs/<label>/`` (results.csv, summary.json) when asked.
 
+A sweep of a *system file* (issue 19; ``SweepPoint(system=FILE.toml)``,
+:func:`file_grid`) runs the file at each point, monolithically or through its FMUs,
+with its film bearings swapped or not (``bearing``: ``file`` = as the file gives
+them) and its wheels' unbalances scaled (``unbalance_scale``); its sweep.csv has the
+key columns ``system`` and ``unbalance_scale`` and a column per bearing and per mesh
+named after the file's (:func:`sweep_columns`; the paper's file keeps today's
+``_1 .. _4``), its traces every bearing over the last revolution of its shaft.
+
 Workers of an existing cluster (``scheduler=ADDRESS``) must have ``cosim``
 installed; traces come back through Dask, so they need no shared file
 system, but kept run folders are written where the worker runs.
@@ -59,16 +67,45 @@ MAX_L_OVER_D = 2.0
 KEY_COLUMNS = [
     "speed", "torque", "unbalance", "bearing", "engine", "periods", "viscosity", "l_over_d",
 ]  # fmt: skip
-CSV_COLUMNS = (
-    KEY_COLUMNS
-    + ["status", "dynamic_factor"]
-    + [f"bearing_force_p2p_{b}" for b in range(1, N_BEARINGS + 1)]
-    + [f"bearing_force_max_{b}" for b in range(1, N_BEARINGS + 1)]
-    + [f"bearing_force_p2p_gear_rev_{b}" for b in range(1, N_BEARINGS + 1)]
-    + [f"eps_max_{b}" for b in range(1, N_BEARINGS + 1)]
-    + ["gear_rev_window", "steps", "coupling_iterations_mean", "wall_time_s", "trace", "run_dir"]
-    + ["rejected_steps", "failure_kind", "reason"]
-)
+#: the key of a system file's point: the file (as given) and the factor on its unbalances
+#: (its ``unbalance``, ``viscosity`` and ``l_over_d`` are empty: the file gives them)
+FILE_KEY_COLUMNS = [*KEY_COLUMNS, "system", "unbalance_scale"]
+#: a system file's ``bearing``: each bearing as the file gives it (no swap)
+AS_FILE = "file"
+FILE_BEARINGS = (AS_FILE, *BEARINGS)
+#: the per-bearing figures of sweep.csv, one column ``<quantity>_<bearing>`` each
+BEARING_QUANTITIES = (
+    "bearing_force_p2p", "bearing_force_max", "bearing_force_p2p_gear_rev", "eps_max",
+)  # fmt: skip
+_TAIL = ["gear_rev_window", "steps", "coupling_iterations_mean", "wall_time_s", "trace",
+         "run_dir", "rejected_steps", "failure_kind", "reason"]  # fmt: skip
+
+
+def sweep_columns(bearings: Sequence[str] | None = None, meshes: Sequence[str] = ()) -> list[str]:
+    """The sweep.csv header: the paper's (``bearings`` None: bearings 1..4), or a system
+    file's with these bearing column names (:func:`bearing_columns`) and, for a file with
+    several meshes, ``dynamic_factor_<mesh>`` per mesh (``dynamic_factor``: the largest)."""
+    keys = KEY_COLUMNS if bearings is None else FILE_KEY_COLUMNS
+    names = [str(b) for b in range(1, N_BEARINGS + 1)] if bearings is None else list(bearings)
+    return (
+        keys + ["status", "dynamic_factor"] + [f"dynamic_factor_{m}" for m in meshes]
+        + [f"{q}_{b}" for q in BEARING_QUANTITIES[:2] for b in names]
+        + [f"{BEARING_QUANTITIES[2]}_{b}" for b in names]
+        + [f"{BEARING_QUANTITIES[3]}_{b}" for b in names]
+        + _TAIL
+    )  # fmt: skip
+
+
+def bearing_columns(names: Sequence[str]) -> list[str]:
+    """A system file's bearings in sweep.csv column names: their names, except that a
+    file whose bearings are b1..bN in order (the paper's file) keeps today's 1..N."""
+    names = list(names)
+    if names == [f"b{k}" for k in range(1, len(names) + 1)]:
+        return [str(k) for k in range(1, len(names) + 1)]
+    return names
+
+
+CSV_COLUMNS = sweep_columns()
 NUMERIC_COLUMNS = {
     "speed", "torque", "unbalance", "periods", "viscosity", "l_over_d", "dynamic_factor", "steps",
     "coupling_iterations_mean", "wall_time_s", "rejected_steps",
@@ -77,6 +114,16 @@ NUMERIC_COLUMNS = {
                            "bearing_force_p2p_gear_rev")
       for b in range(1, N_BEARINGS + 1)),
 }  # fmt: skip
+
+
+def _numeric(column: str) -> bool:
+    """Whether a sweep.csv column holds numbers (a system file's per-bearing and per-mesh
+    columns too)."""
+    return (
+        column in NUMERIC_COLUMNS
+        or column == "unbalance_scale"
+        or column.startswith(("dynamic_factor_", *(f"{q}_" for q in BEARING_QUANTITIES)))
+    )
 
 
 def _fmt(x: float) -> str:
@@ -108,18 +155,29 @@ class SweepPoint:
             bearings keep their static ε at the base's operating point, the
             paper's 700 rad/s and 200 N·m): one system for every speed, torque,
             unbalance and bearing model of the sweep. Monolithic engine only.
+        system: a system file (FILE.toml) the point runs instead of the paper's
+            system; then ``unbalance``, ``viscosity`` and ``l_over_d`` are None (the
+            file gives them), ``bearing`` is one of :data:`FILE_BEARINGS` and
+        unbalance_scale: the factor on the file's wheel unbalances (default 1).
     """
 
     speed: float
     torque: float
-    unbalance: float
+    unbalance: float | None
     bearing: str = "nonlinear"
     engine: str = "cosim"
     periods: int = 256
-    viscosity: float = DEFAULT_VISCOSITY
-    l_over_d: float = PAPER_L_OVER_D
+    viscosity: float | None = DEFAULT_VISCOSITY
+    l_over_d: float | None = PAPER_L_OVER_D
+    system: str | None = None
+    unbalance_scale: float | None = None
 
     def __post_init__(self) -> None:
+        if self.system is not None:
+            self._check_file_point()
+            return
+        if self.unbalance_scale is not None:
+            raise InputError("sweep point: unbalance_scale is for a system file's points")
         if self.bearing not in BEARINGS:
             raise InputError(f"bearing model {self.bearing!r} unknown: choose from {BEARINGS}")
         if self.engine not in ENGINES:
@@ -151,21 +209,58 @@ class SweepPoint:
                 "monolithic engine for the L/D variants"
             )
 
+    def _check_file_point(self) -> None:
+        """A system file's point: the file gives the unbalances, oil and bearing sizes."""
+        if self.bearing not in FILE_BEARINGS:
+            raise InputError(
+                f"bearing model {self.bearing!r} unknown for a system file: choose from "
+                f"{FILE_BEARINGS} ({AS_FILE!r}: each bearing as the file gives it)"
+            )
+        if self.engine not in ENGINES:
+            raise InputError(f"engine {self.engine!r} unknown: choose from {ENGINES}")
+        for name in ("unbalance", "viscosity", "l_over_d"):
+            if getattr(self, name) is not None:
+                raise InputError(
+                    f"sweep point of {self.system}: {name} is the system file's (per wheel, "
+                    "per bearing); vary the unbalances with unbalance_scale"
+                )
+        scale = 1.0 if self.unbalance_scale is None else self.unbalance_scale
+        object.__setattr__(self, "unbalance_scale", float(scale))
+        for name, value, ok, valid in (
+            ("speed", self.speed, self.speed > 0, "> 0 rad/s"),
+            ("torque", self.torque, self.torque > 0, "> 0 N·m"),
+            ("periods", self.periods, self.periods >= 1, ">= 1 mesh period"),
+            ("unbalance_scale", scale, scale >= 0, ">= 0 (a factor on the file's unbalances)"),
+        ):  # fmt: skip
+            if not (ok and math.isfinite(value)):
+                raise InputError(f"sweep point: {name} = {value!r} out of range, must be {valid}")
+
     def key(self) -> tuple[str, ...]:
         """Identity of the point in sweep.csv (values as written there)."""
-        return (
-            _fmt(self.speed), _fmt(self.torque), _fmt(self.unbalance),
-            self.bearing, self.engine, str(int(self.periods)), _fmt(self.viscosity),
-            _fmt(self.l_over_d),
+        base = (
+            _fmt_or_empty(self.speed), _fmt_or_empty(self.torque), _fmt_or_empty(self.unbalance),
+            self.bearing, self.engine, str(int(self.periods)), _fmt_or_empty(self.viscosity),
+            _fmt_or_empty(self.l_over_d),
         )  # fmt: skip
+        if self.system is None:
+            return base
+        return (*base, str(self.system), _fmt(self.unbalance_scale))
 
     def key_fields(self) -> dict[str, str]:
         """The point's sweep.csv row as far as its key goes ({key column: value})."""
-        return dict(zip(KEY_COLUMNS, self.key(), strict=True))
+        columns = KEY_COLUMNS if self.system is None else FILE_KEY_COLUMNS
+        return dict(zip(columns, self.key(), strict=True))
 
     def label(self) -> str:
         """A file-name-safe name, e.g. ``w700_T200_u0.5mm_nonlinear_monolithic_p256_mu0.02``
-        (``_ld0.5`` appended away from the paper's L/D)."""
+        (``_ld0.5`` appended away from the paper's L/D); a system file's
+        ``w700_T200_x1_file_monolithic_p256_<file stem>``."""
+        if self.system is not None:
+            stem = "".join(c if c.isalnum() or c in "-_." else "_" for c in Path(self.system).stem)
+            return (
+                f"w{_fmt(self.speed)}_T{_fmt(self.torque)}_x{_fmt(self.unbalance_scale)}_"
+                f"{self.bearing}_{self.engine}_p{int(self.periods)}_{stem}"
+            )
         ld = "" if _paper_l_over_d(self.l_over_d) else f"_ld{_fmt(self.l_over_d)}"
         return (
             f"w{_fmt(self.speed)}_T{_fmt(self.torque)}_u{_fmt(self.unbalance * 1e3)}mm_"
@@ -176,7 +271,12 @@ class SweepPoint:
 def row_key(row: dict) -> tuple[str, ...]:
     """The key of a sweep.csv row as read (:func:`read_sweep_rows`), or of a row about to be
     written: what :meth:`SweepPoint.key` gives for its point."""
-    return tuple(str(row[k]) for k in KEY_COLUMNS)
+    columns = FILE_KEY_COLUMNS if row.get("system") else KEY_COLUMNS
+    return tuple(str(row[k]) for k in columns)
+
+
+def _fmt_or_empty(x: float | None) -> str:
+    return "" if x is None else _fmt(x)
 
 
 def _paper_l_over_d(value: float) -> bool:
@@ -279,15 +379,80 @@ def grid(
     ]
 
 
+def file_grid(
+    system: str | Path,
+    speeds: Iterable[float],
+    torques: Iterable[float],
+    unbalance_scales: Iterable[float] = (1.0,),
+    bearings: Iterable[str] = (AS_FILE,),
+    engine: str = "cosim",
+    periods: int = 256,
+) -> list[SweepPoint]:
+    """The full factorial set of a system file's points (speeds rad/s, torques N·m,
+    factors on the file's unbalances, bearing swaps :data:`FILE_BEARINGS`); the file is
+    validated here (SystemFileError naming its faults)."""
+    from cosim.physics.system import load_system
+
+    load_system(system)
+    lists = [list(x) for x in (speeds, torques, unbalance_scales, bearings)]
+    speeds, torques, scales, bearings = lists
+    size = math.prod(len(x) for x in lists)
+    if size > MAX_SWEEP_POINTS:
+        raise InputError(
+            f"the sweep has {size:,} points ({' x '.join(str(len(x)) for x in lists)} speeds, "
+            f"torques, unbalance scales, bearings), beyond the limit of {MAX_SWEEP_POINTS:,}: "
+            "split it into several sweeps (same --out: they add up)"
+        )
+    return [
+        SweepPoint(
+            float(s), float(t), None, b, engine, periods, None, None, str(system), float(x)
+        )  # fmt: skip
+        for t in torques
+        for x in scales
+        for b in bearings
+        for s in speeds
+    ]
+
+
+def file_layout(system: str | Path) -> tuple[list[str], list[str]]:
+    """A system file's sweep.csv names: (bearing column names, mesh columns: its mesh names
+    when it has several, else none)."""
+    from cosim.physics.system import load_system
+
+    desc = load_system(system)
+    meshes = [m.name for m in desc.meshes]
+    return bearing_columns([b.name for b in desc.bearings]), meshes if len(meshes) > 1 else []
+
+
+def shaft_speeds(system) -> dict[str, float]:
+    """|speed| (rad/s) of every shaft of a system description along its gear chain."""
+    by_wheel = {w.name: w for w in system.wheels}
+    speeds = {system.drive.shaft: abs(system.drive.speed)}
+    for _ in system.meshes:
+        for m in system.meshes:
+            a, b = (by_wheel[w].shaft for w in m.wheels)
+            if a in speeds and b not in speeds:
+                speeds[b] = speeds[a] * m.teeth[0] / m.teeth[1]
+            elif b in speeds and a not in speeds:
+                speeds[a] = speeds[b] * m.teeth[1] / m.teeth[0]
+    return speeds
+
+
 # ---------------------------------------------------------------- worker side
 
 
-def _summary_fields(summary: dict) -> dict:
+def _summary_fields(summary: dict, layout: tuple[list[str], list[str]] | None = None) -> dict:
+    """The sweep.csv figures of a run's summary (``layout``: a system file's
+    :func:`file_layout`; None: the paper's four bearings)."""
+    names, meshes = layout or ([str(b) for b in range(1, N_BEARINGS + 1)], [])
     row: dict = {"dynamic_factor": summary.get("dynamic_factor")}
+    by_mesh = summary.get("dynamic_factor_by_mesh") or {}
+    for m in meshes:
+        row[f"dynamic_factor_{m}"] = by_mesh.get(m)
     for q in ("bearing_force_p2p", "bearing_force_max", "eps_max"):
-        values = summary.get(q) or [None] * N_BEARINGS
-        for b in range(N_BEARINGS):
-            row[f"{q}_{b + 1}"] = values[b]
+        values = summary.get(q) or [None] * len(names)
+        for b, name in enumerate(names):
+            row[f"{q}_{name}"] = values[b]
     for q in ("steps", "coupling_iterations_mean", "rejected_steps", "failure_kind"):
         row[q] = summary.get(q)
     return row
@@ -328,6 +493,44 @@ def _post_process(
     return row, out
 
 
+def _post_process_file(
+    results_csv: Path, system_path: str, trace: bool
+) -> tuple[dict, dict[str, np.ndarray] | None]:
+    """:func:`_post_process` of a system file's run: the peak-to-peak of every |F_b| over
+    the last revolution of the slowest shaft (``bearing_force_p2p_gear_rev_<b>``, the
+    paper's gear revolution), and the trace of every bearing over the last revolution of
+    its own shaft (``time_<name>``, ``<name>_x`` m, ``_y``, ``_Fx`` N, ``_Fy``)."""
+    from cosim.io.results import read_results
+    from cosim.physics.system import load_system
+
+    system = load_system(system_path)
+    names = [b.name for b in system.bearings]
+    columns = bearing_columns(names)
+    data = read_results(results_csv)
+    n = len(data["time"])
+    h = float(data["time"][1] - data["time"][0]) if n > 1 else 1.0
+    speeds = shaft_speeds(system)
+
+    def revolution(shaft: str) -> int:
+        return min(round(2 * math.pi / (speeds[shaft] * h)), n - 1)
+
+    window = revolution(min(speeds, key=speeds.get))
+    slow = slice(n - window - 1, None)
+    row: dict = {"gear_rev_window": window}
+    for name, column in zip(names, columns, strict=True):
+        norm = np.hypot(data[f"{name}_Fx"][slow], data[f"{name}_Fy"][slow])
+        row[f"bearing_force_p2p_gear_rev_{column}"] = float(norm.max() - norm.min())
+    if not trace:
+        return row, None
+    out = {}
+    for b, name in zip(system.bearings, names, strict=True):
+        own = slice(n - revolution(b.shaft) - 1, None)
+        out[f"time_{name}"] = data["time"][own]
+        for q in TRACE_QUANTITIES:
+            out[f"{name}_{q}"] = data[f"{name}_{q}"][own]
+    return row, out
+
+
 def run_point(
     point: SweepPoint,
     run_dir: str | None = None,
@@ -346,7 +549,9 @@ def run_point(
             speed, torque, unbalance, viscosity (of every bearing) and L/D
             override (monolithic engine; None = the paper's system; see
             :func:`point_parameters`). The cosim engine runs the paper's SSP
-            system (``paper_finite.ssp`` for the finite bearing).
+            system (``paper_finite.ssp`` for the finite bearing). A system file's
+            point (``point.system``) runs that file in its engine
+            (:func:`cosim.system_runs.simulate_file`); ``base`` does not apply.
 
     Returns:
         A dict: the sweep.csv fields of the point (``status`` "ok" or
@@ -356,22 +561,25 @@ def run_point(
     t0 = time.perf_counter()
     out = Path(run_dir) if run_dir else Path(tempfile.mkdtemp(prefix="cosim-sweep-"))
     row: dict = point.key_fields()
+    layout = None
     try:
         try:
-            # inside: a variant whose base bearing cannot carry its load fails the point only
-            params = point_parameters(point, base)
-            if point.engine == "monolithic":
-                from cosim import monolithic
+            if point.system is not None:
+                from cosim.system_runs import simulate_file
 
-                summary = monolithic.simulate(params, out, point.bearing, point.periods)
-            else:
-                from cosim import cosimulation
-
-                summary = cosimulation.simulate(
-                    None, out, periods=point.periods, speed=point.speed, torque=point.torque,
-                    unbalance=point.unbalance, bearing=point.bearing,
+                layout = file_layout(point.system)
+                summary = simulate_file(
+                    point.system, out, engine=point.engine,
+                    bearing=None if point.bearing == AS_FILE else point.bearing,
+                    periods=point.periods, speed=point.speed, torque=point.torque,
+                    unbalance_scale=point.unbalance_scale,
                 )  # fmt: skip
-            row.update(_summary_fields(summary))
+            else:
+                # inside: a variant whose base bearing cannot carry its load fails the
+                # point only
+                params = point_parameters(point, base)
+                summary = _run_paper_point(point, params, out)
+            row.update(_summary_fields(summary, layout))
             row["status"] = "ok"
         except Exception as err:  # a failed point must not stop the sweep
             row["status"] = "failed"
@@ -386,11 +594,14 @@ def run_point(
                 import json
 
                 try:
-                    row.update(_summary_fields(json.loads(summary_file.read_text())))
+                    row.update(_summary_fields(json.loads(summary_file.read_text()), layout))
                 except ValueError:
                     pass
         if row["status"] == "ok" and (out / "results.csv").exists():
-            extra, data = _post_process(out / "results.csv", params, trace)
+            if point.system is not None:
+                extra, data = _post_process_file(out / "results.csv", point.system, trace)
+            else:
+                extra, data = _post_process(out / "results.csv", params, trace)
             row.update(extra)
             if data is not None:
                 row["trace_data"] = data
@@ -400,6 +611,20 @@ def run_point(
     row["run_dir"] = str(run_dir) if run_dir else ""
     row["wall_time_s"] = time.perf_counter() - t0
     return row
+
+
+def _run_paper_point(point: SweepPoint, params, out: Path) -> dict:
+    """The run of a point of the paper's system (no system file)."""
+    if point.engine == "monolithic":
+        from cosim import monolithic
+
+        return monolithic.simulate(params, out, point.bearing, point.periods)
+    from cosim import cosimulation
+
+    return cosimulation.simulate(
+        None, out, periods=point.periods, speed=point.speed, torque=point.torque,
+        unbalance=point.unbalance, bearing=point.bearing,
+    )  # fmt: skip
 
 
 # ---------------------------------------------------------------- sweep.csv
@@ -419,20 +644,29 @@ class SweepFile:
     collects the keys already present.
     """
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, columns: Sequence[str] | None = None) -> None:
         self.path = Path(path)
+        #: the header: the paper's :data:`CSV_COLUMNS`, or a system file's (:func:`sweep_columns`)
+        self.columns = list(CSV_COLUMNS if columns is None else columns)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.done: set[tuple[str, ...]] = set()
         self.failed: set[tuple[str, ...]] = set()
         if not (self.path.exists() and self.path.stat().st_size > 0):
             with open(self.path, "w", newline="", encoding="utf-8") as f:
-                csv.writer(f).writerow(CSV_COLUMNS)
+                csv.writer(f).writerow(self.columns)
         self._repair()
         with open(self.path, encoding="utf-8", newline="") as f:
             header = next(csv.reader(f), [])
-        if header == [c for c in CSV_COLUMNS if c not in UPGRADES]:
+        if self.columns == CSV_COLUMNS and header == [c for c in CSV_COLUMNS if c not in UPGRADES]:
             self._upgrade()
-        elif header != CSV_COLUMNS:
+        elif header != self.columns:
+            if "system" in header or "system" in self.columns:
+                raise InputError(
+                    f"{self.path}: its columns are those of another system (header "
+                    f"{header[:3]}... {[c for c in header if c.startswith('eps_max_')]}, this "
+                    f"sweep's {[c for c in self.columns if c.startswith('eps_max_')]}): one "
+                    "sweep folder holds one system's bearings; choose another --out folder"
+                )
             raise InputError(
                 f"{self.path}: not a sweep.csv of this version (header {header[:6]}...); "
                 "choose another --out folder"
@@ -464,7 +698,7 @@ class SweepFile:
         """Replace the file by these rows, atomically (a crash keeps the old file)."""
         tmp = self.path.with_suffix(".csv.tmp")
         with open(tmp, "w", newline="", encoding="utf-8") as f:
-            w = csv.DictWriter(f, CSV_COLUMNS)
+            w = csv.DictWriter(f, self.columns)
             w.writeheader()
             w.writerows(rows)
             f.flush()
@@ -474,7 +708,7 @@ class SweepFile:
     def append(self, row: dict) -> None:
         """Append one point's row and flush it to disk."""
         values = []
-        for col in CSV_COLUMNS:
+        for col in self.columns:
             v = row.get(col)
             if v is None or (isinstance(v, float) and not math.isfinite(v)):
                 values.append("")
@@ -506,7 +740,7 @@ def load_sweep(path: Path, keys: set[tuple[str, ...]] | None = None) -> list[dic
         row: dict = {**UPGRADES, **r}
         if keys is not None and row_key(row) not in keys:
             continue
-        for k in NUMERIC_COLUMNS:
+        for k in [c for c in row if _numeric(c)] if row.get("system") else NUMERIC_COLUMNS:
             row[k] = float(row[k]) if row.get(k) else math.nan
         rows.append(row)
     return rows
@@ -698,6 +932,43 @@ def _prepare_tables(points: Sequence[SweepPoint], base) -> None:
         finite_bearing_table(ratio)
 
 
+def _columns_of(points: Sequence[SweepPoint]) -> list[str]:
+    """The sweep.csv header of these points: the paper's, or their system file's."""
+    systems = {p.system for p in points}
+    if len(systems) > 1:
+        files = sorted(str(s) for s in systems if s is not None)
+        raise InputError(
+            f"one sweep holds one system: these points run {', '.join(files)}"
+            + (" and the paper's system" if None in systems else "")
+            + "; give each its own --out folder"
+        )
+    (system,) = systems or {None}
+    return CSV_COLUMNS if system is None else sweep_columns(*file_layout(system))
+
+
+def _prepare_files(points: Sequence[SweepPoint]) -> None:
+    """Build (or find) what a system file's points need, once, here rather than in every
+    worker: the SSP of every variant the FMU engine runs, and the finite-bearing tables of
+    the finite films of the monolithic runs."""
+    from cosim.physics.finite_bearing_table import finite_bearing_table
+    from cosim.physics.system import load_system
+    from cosim.system_runs import variant_ssp_path
+
+    for system, bearing, scale in sorted({(p.system, p.bearing, p.unbalance_scale)
+                                          for p in points if p.engine == "cosim"}):  # fmt: skip
+        variant_ssp_path(system, None if bearing == AS_FILE else bearing, scale)
+    ratios = set()
+    for p in points:
+        if p.engine == "monolithic":
+            for b in load_system(p.system).bearings:
+                finite = b.model == "finite" or (b.model == "linear" and b.film == "finite")
+                if b.model != "spring" and (p.bearing == "finite" or (p.bearing == AS_FILE
+                                                                      and finite)):  # fmt: skip
+                    ratios.add(round(b.length / b.diameter, 12))
+    for ratio in sorted(ratios):
+        finite_bearing_table(ratio)
+
+
 def run_sweep(
     points: Sequence[SweepPoint],
     out_dir: Path,
@@ -747,8 +1018,8 @@ def run_sweep(
             running the same sweep again computes them.
     """
     out_dir = Path(out_dir)
-    sweep = SweepFile(out_dir / "sweep.csv")
     unique = list(dict.fromkeys(points))
+    sweep = SweepFile(out_dir / "sweep.csv", _columns_of(unique))
     if retry_failed:
         sweep.drop({p.key() for p in unique} & sweep.failed)
     todo = [p for p in unique if p.key() not in sweep.done]
@@ -759,9 +1030,11 @@ def run_sweep(
         # build / pack the paper's FMUs and SSP once here rather than in every worker
         from cosim.io.ssp_pack import paper_system_path
 
-        for bearing in sorted({p.bearing for p in todo if p.engine == "cosim"}):
+        paper = [p for p in todo if p.system is None]
+        for bearing in sorted({p.bearing for p in paper if p.engine == "cosim"}):
             paper_system_path(bearing)
-        _prepare_tables(todo, base)
+        _prepare_tables(paper, base)
+        _prepare_files([p for p in todo if p.system is not None])
     if todo:
         from tqdm.auto import tqdm
 
@@ -843,6 +1116,12 @@ __all__ = [
     "point_parameters",
     "load_sweep",
     "load_trace",
+    "file_grid",
+    "file_layout",
+    "sweep_columns",
+    "bearing_columns",
+    "FILE_KEY_COLUMNS",
+    "AS_FILE",
     "read_sweep_rows",
     "row_key",
     "CSV_COLUMNS",

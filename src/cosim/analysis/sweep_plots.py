@@ -239,9 +239,16 @@ def plot_sweep(out_dir: Path) -> list[Path]:
     A sweep over several oil viscosities gets each set once per viscosity
     (names ending in ``_mu<value>``), one over several bearing L/D once per
     L/D (``_ld<value>``). Every bearing model of the sweep is drawn.
+
+    A system file's sweep (``cosim sweep FILE.toml``) gets its plots per bearing and
+    mesh instead (:func:`cosim.analysis.system_sweep_plots.plot_system_sweep`).
     """
     out_dir = Path(out_dir)
     rows = load_sweep(out_dir / "sweep.csv")
+    if any(r.get("system") for r in rows):
+        from cosim.analysis.system_sweep_plots import plot_system_sweep
+
+        return plot_system_sweep(out_dir, rows)
     paths: list[Path | None] = []
     quantities = ("dynamic_factor", "bearing_force_p2p_gear_rev_1", "bearing_force_p2p_gear_rev_3")
     short = {

@@ -36,7 +36,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "film_model (default: the SSP's own; nonlinear for the paper's system). finite: the "
         "finite-length (Reynolds, Swift-Stieber) bearing, FiniteJournalBearing.fmu with "
         "--engine cosim (the paper's system: paper_finite.ssp). rolling: the paper's system "
-        "on deep-groove ball bearings (paper_rolling.ssp; without SYSTEM, --engine cosim only)",
+        "on deep-groove ball bearings (paper_rolling.ssp; without SYSTEM, --engine cosim only). "
+        "A system file FILE.toml: every film bearing becomes short (nonlinear), finite or "
+        "linear (the short film's coefficients) in both engines; spring bearings stay",
     )
     p.add_argument("--speed", type=float, help="pinion speed, rad/s (default 700 or the SSP's)")
     p.add_argument("--torque", type=float, help="input torque, N·m (default 200 or the SSP's)")
@@ -214,25 +216,27 @@ def _is_system_ssp(system) -> bool:
 
 
 def _simulate_file(args: argparse.Namespace, overrides: dict) -> dict:
-    """The monolithic run of a system file (issue 19)."""
-    from cosim import monolithic
+    """A run of a system file (issue 19), monolithic or through its FMUs; ``--bearing``
+    swaps every film bearing's model in both (:mod:`cosim.system_runs`)."""
     from cosim.errors import InputError
+    from cosim.system_runs import SWAPS, read_data, simulate_file, spring_bearings
 
     if "unbalance" in overrides:
         raise InputError("--unbalance: a system file gives each wheel's unbalance (kg m)")
-    if args.engine == "cosim":
-        from cosim.system_cosim import simulate_system_ssp, system_ssp_path
-
-        if args.bearing is not None:
+    if args.bearing is not None:
+        if args.bearing not in SWAPS:
             raise InputError(
-                f"--bearing {args.bearing}: a system file's SSP runs each bearing's own model "
-                "(the file's model = ...); --bearing swaps them with --engine monolithic only"
+                f"--bearing {args.bearing}: a system file's bearings swap to "
+                f"{', '.join(SWAPS)} (the rolling-element swap is the paper SSP's only)"
             )
-        return simulate_system_ssp(
-            system_ssp_path(args.system), args.out, coupling=args.coupling,
-            periods=args.periods, tolerance=args.tolerance, **overrides,
-        )  # fmt: skip
-    return monolithic.simulate_system(
-        args.system, args.out, bearing=args.bearing or "nonlinear", periods=args.periods,
-        overrides=overrides,
+        springs = spring_bearings(read_data(args.system))
+        if springs:
+            print(
+                f"cosim run: note: --bearing {args.bearing} swaps the film bearings; the "
+                f"spring bearings {', '.join(springs)} keep their K and C",
+                file=sys.stderr,
+            )
+    return simulate_file(
+        args.system, args.out, engine=args.engine, bearing=args.bearing, periods=args.periods,
+        coupling=args.coupling, tolerance=args.tolerance, **overrides,
     )  # fmt: skip

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from cosim.errors import InputError
 from cosim.limits import MAX_PERIODS, MAX_RANGE_VALUES, MAX_SWEEP_POINTS
 
 
@@ -16,7 +17,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description="Run every combination of speeds, torques, unbalances, bearing models, "
         "oil viscosities and bearing L/D as independent runs on Dask; append each finished "
         "point to OUT/sweep.csv at once (re-running skips the points already there) and plot "
-        "OUT/*.png.",
+        "OUT/*.png. SYSTEM: a system file FILE.toml instead of the paper's system "
+        "(docs/guide/running-systems.md).",
+    )
+    p.add_argument(
+        "system",
+        nargs="?",
+        default=None,
+        help="a system file FILE.toml (docs/guide/system-file.md): every point runs it, "
+        "monolithically or through its FMUs (--engine cosim), sweep.csv has a column per "
+        "bearing and mesh named after the file's; default: the paper's system",
     )
     p.add_argument(
         "--speeds",
@@ -24,17 +34,27 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="pinion speeds, rad/s: START:STOP:STEP or V1,V2 (at most "
         f"{MAX_RANGE_VALUES:,} values per list, {MAX_SWEEP_POINTS:,} points per sweep)",
     )
-    p.add_argument("--torques", default="200", help="input torques, N·m: T1,T2,... (default 200)")
+    p.add_argument(
+        "--torques",
+        help="input torques, N·m: T1,T2,... (default 200; a system file's own [drive] torque)",
+    )
     p.add_argument(
         "--bearing",
-        default="nonlinear,linear",
+        default=None,
         help="bearing models: nonlinear (short bearing), linear (its 8 coefficients), finite "
-        "(finite-length bearing, Reynolds equation); comma-separated (default nonlinear,linear)",
+        "(finite-length bearing, Reynolds equation); comma-separated (default nonlinear,linear). "
+        "With a system file: every film bearing swapped to it (spring bearings stay), or "
+        "file (each bearing as the file gives it; the default)",
     )
     p.add_argument(
         "--unbalance",
-        default="0.5e-3",
-        help="mass eccentricities m·e (m), M1,M2,... (default 0.5e-3)",
+        default=None,
+        help="mass eccentricities m·e (m), M1,M2,... (default 0.5e-3); a system file gives "
+        "each wheel's unbalance: vary it with --unbalance-scale",
+    )
+    p.add_argument(
+        "--unbalance-scale",
+        help="system file only: factors on every wheel's unbalance, S1,S2,... (default 1)",
     )
     p.add_argument(
         "--periods",
@@ -86,8 +106,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--traces",
         choices=("all", "none"),
         default="all",
-        help="store each point's last revolution of bearings 1 and 3 (OUT/traces/*.npz, "
-        "for the orbit plots; default all)",
+        help="store each point's last revolution of bearings 1 and 3 (a system file: of "
+        "every bearing; OUT/traces/*.npz, for the orbit plots; default all)",
     )
     p.add_argument("--retry-failed", action="store_true", help="run failed points again")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -110,17 +130,24 @@ def run(args: argparse.Namespace) -> int:
     from cosim.sweep import BEARINGS, PAPER_L_OVER_D, grid, parse_list, parse_range, run_sweep
 
     speeds = parse_range(args.speeds, "--speeds")
-    torques = parse_range(args.torques, "--torques")
-    unbalances = parse_range(args.unbalance, "--unbalance")
-    bearings = parse_list(args.bearing, "--bearing", BEARINGS)
-    viscosities = (
-        parse_range(args.viscosity, "--viscosity") if args.viscosity else [DEFAULT_VISCOSITY]
-    )
-    l_over_ds = parse_range(args.l_over_d, "--l-over-d") if args.l_over_d else [PAPER_L_OVER_D]
+    torques = parse_range(args.torques or _default_torque(args.system), "--torques")
     check_periods(args.periods, args.force)
-    points = grid(
-        speeds, torques, unbalances, bearings, args.engine, args.periods, viscosities, l_over_ds
-    )
+    if args.system is not None:
+        points = _file_points(args, speeds, torques)
+    else:
+        if args.unbalance_scale is not None:
+            raise InputError("--unbalance-scale is for a system file's sweep (cosim sweep "
+                             "FILE.toml); the paper's system takes --unbalance (m)")  # fmt: skip
+        unbalances = parse_range(args.unbalance or "0.5e-3", "--unbalance")
+        bearings = parse_list(args.bearing or "nonlinear,linear", "--bearing", BEARINGS)
+        viscosities = (
+            parse_range(args.viscosity, "--viscosity") if args.viscosity else [DEFAULT_VISCOSITY]
+        )
+        l_over_ds = parse_range(args.l_over_d, "--l-over-d") if args.l_over_d else [PAPER_L_OVER_D]
+        points = grid(
+            speeds, torques, unbalances, bearings, args.engine, args.periods, viscosities,
+            l_over_ds,
+        )  # fmt: skip
     output_folder(args.out)
     install_sigterm_handler()
     outcome = run_sweep(
@@ -136,3 +163,37 @@ def run(args: argparse.Namespace) -> int:
         f"{outcome.wall_time_s:.1f} s; {len(plots)} plots in {args.out}"
     )
     return 0
+
+
+def _default_torque(system) -> str:
+    """The torque of a sweep without --torques: 200 N·m, or a system file's [drive] torque."""
+    if system is None or not str(system).endswith(".toml"):
+        return "200"
+    from cosim.physics.system import load_system
+
+    return repr(load_system(system).drive.torque)
+
+
+def _file_points(args: argparse.Namespace, speeds, torques) -> list:
+    """The points of a system file's sweep (``cosim sweep FILE.toml``)."""
+    from cosim.sweep import FILE_BEARINGS, file_grid, parse_list, parse_range
+
+    system = str(args.system)
+    if not system.endswith(".toml"):
+        raise InputError(
+            f"{system}: cosim sweep takes a system file FILE.toml (docs/guide/system-file.md); "
+            "without it the paper's system (its SSPs with --engine cosim)"
+        )
+    for option, value, why in (
+        ("--unbalance", args.unbalance, "the file gives each wheel's unbalance (kg m): "
+         "vary it with --unbalance-scale"),
+        ("--viscosity", args.viscosity, "the file gives each bearing's oil"),
+        ("--l-over-d", args.l_over_d, "the file gives each bearing's length and diameter"),
+    ):  # fmt: skip
+        if value is not None:
+            raise InputError(f"{option} with the system file {system}: {why}")
+    scales = parse_range(args.unbalance_scale or "1", "--unbalance-scale")
+    if any(x < 0 for x in scales):
+        raise InputError(f"--unbalance-scale {args.unbalance_scale!r}: factors must be >= 0")
+    bearings = parse_list(args.bearing or "file", "--bearing", FILE_BEARINGS)
+    return file_grid(system, speeds, torques, scales, bearings, args.engine, args.periods)
