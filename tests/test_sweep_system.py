@@ -146,6 +146,20 @@ def test_a_system_file_sweep_through_its_fmus_equals_the_monolithic_one(example_
         assert np.max(np.abs(a[f"{name}_x"] - b[f"{name}_x"])) < 1e-6 * C_MIN, name
 
 
+@pytest.mark.parametrize("speed", [600.0, 1000.0])
+def test_the_slow_window_is_one_revolution_of_the_output_shaft_at_the_points_speed(speed):
+    """The double reduction's output turns 23/67 · 21/73 times the drive's speed: one of
+    its revolutions is 32 · 67 · 73 / 21 steps of a 32-step stage-1 mesh period at any
+    drive speed (defect caught: the window taken at the file's 1000 rad/s)."""
+    from cosim.physics.system import load_system
+    from cosim.sweep import revolution_steps
+
+    h = 2 * math.pi / (speed * 23 * 32)
+    steps = revolution_steps(load_system(EXAMPLE), speed, h)
+    assert steps["input"] == pytest.approx(23 * 32, rel=1e-12)
+    assert steps["output"] == pytest.approx(32 * 67 * 73 / 21, rel=1e-12)
+
+
 def test_a_system_file_sweep_plots_every_bearing_by_its_name(example_sweep):
     from cosim.analysis.sweep_plots import plot_sweep
 

@@ -424,10 +424,11 @@ def file_layout(system: str | Path) -> tuple[list[str], list[str]]:
     return bearing_columns([b.name for b in desc.bearings]), meshes if len(meshes) > 1 else []
 
 
-def shaft_speeds(system) -> dict[str, float]:
-    """|speed| (rad/s) of every shaft of a system description along its gear chain."""
+def shaft_speeds(system, speed: float | None = None) -> dict[str, float]:
+    """|speed| (rad/s) of every shaft of a system description along its gear chain, the
+    driving shaft at ``speed`` (None: the file's [drive] speed)."""
     by_wheel = {w.name: w for w in system.wheels}
-    speeds = {system.drive.shaft: abs(system.drive.speed)}
+    speeds = {system.drive.shaft: abs(system.drive.speed if speed is None else speed)}
     for _ in system.meshes:
         for m in system.meshes:
             a, b = (by_wheel[w].shaft for w in m.wheels)
@@ -493,8 +494,14 @@ def _post_process(
     return row, out
 
 
+def revolution_steps(system, speed: float, h: float) -> dict[str, float]:
+    """Time steps of ``h`` (s) in one revolution of every shaft, the driving one at
+    ``speed`` (rad/s)."""
+    return {k: 2 * math.pi / (w * h) for k, w in shaft_speeds(system, speed).items()}
+
+
 def _post_process_file(
-    results_csv: Path, system_path: str, trace: bool
+    results_csv: Path, system_path: str, trace: bool, speed: float
 ) -> tuple[dict, dict[str, np.ndarray] | None]:
     """:func:`_post_process` of a system file's run: the peak-to-peak of every |F_b| over
     the last revolution of the slowest shaft (``bearing_force_p2p_gear_rev_<b>``, the
@@ -509,12 +516,12 @@ def _post_process_file(
     data = read_results(results_csv)
     n = len(data["time"])
     h = float(data["time"][1] - data["time"][0]) if n > 1 else 1.0
-    speeds = shaft_speeds(system)
+    steps = revolution_steps(system, speed, h)
 
     def revolution(shaft: str) -> int:
-        return min(round(2 * math.pi / (speeds[shaft] * h)), n - 1)
+        return min(round(steps[shaft]), n - 1)
 
-    window = revolution(min(speeds, key=speeds.get))
+    window = revolution(max(steps, key=steps.get))
     slow = slice(n - window - 1, None)
     row: dict = {"gear_rev_window": window}
     for name, column in zip(names, columns, strict=True):
@@ -599,7 +606,9 @@ def run_point(
                     pass
         if row["status"] == "ok" and (out / "results.csv").exists():
             if point.system is not None:
-                extra, data = _post_process_file(out / "results.csv", point.system, trace)
+                extra, data = _post_process_file(
+                    out / "results.csv", point.system, trace, point.speed
+                )
             else:
                 extra, data = _post_process(out / "results.csv", params, trace)
             row.update(extra)

@@ -158,7 +158,8 @@ def _simulate(args: argparse.Namespace):
         if args.bearing is not None or "unbalance" in overrides:
             raise InputError(
                 f"{args.system}: a system file's SSP runs its own bearing FMUs and wheel "
-                "unbalances: --bearing and --unbalance do not apply"
+                "unbalances: --bearing and --unbalance do not apply (cosim run FILE.toml "
+                "--bearing ... swaps the file's film bearings and builds that SSP)"
             )
         summary = simulate_system_ssp(
             args.system, args.out, coupling=args.coupling, periods=args.periods,

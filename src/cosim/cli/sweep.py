@@ -31,7 +31,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--speeds",
         required=True,
-        help="pinion speeds, rad/s: START:STOP:STEP or V1,V2 (at most "
+        help="pinion speeds (a system file: its driving shaft's), rad/s: START:STOP:STEP or "
+        "V1,V2 (at most "
         f"{MAX_RANGE_VALUES:,} values per list, {MAX_SWEEP_POINTS:,} points per sweep)",
     )
     p.add_argument(
