@@ -130,6 +130,27 @@ def test_a_system_file_sweep_equals_runs_of_the_file_at_its_points(example_sweep
     assert run_sweep(points, out, workers=1, progress=False).skipped == 2
 
 
+def test_a_system_files_ssp_runs_monolithically_as_its_file(example_sweep, tmp_path):
+    """`cosim run FILE.ssp --engine monolithic` runs the file its structure FMU carries
+    (it was refused with a message about GearShaftStructure ports): the sweep's monolithic
+    point of the file at 900 rad/s, to 1e-12."""
+    from cosim.system_cosim import system_ssp_path
+
+    _, rows = example_sweep
+    with threadpool_limits(limits=1):
+        assert (
+            main(
+                ["run", str(system_ssp_path(EXAMPLE)), "--engine", "monolithic", "--speed",
+                 "900", "--periods", "2", "--out", str(tmp_path)]
+            )
+            == 0
+        )  # fmt: skip
+    run = json.loads((tmp_path / "summary.json").read_text())
+    kept = json.loads((Path(rows[("monolithic", 900.0)]["run_dir"]) / "summary.json").read_text())
+    for key in ("dynamic_factor", "bearing_force_p2p", "bearing_force_max"):
+        assert run[key] == pytest.approx(kept[key], rel=1e-12), key
+
+
 def test_a_system_file_sweep_through_its_fmus_equals_the_monolithic_one(example_sweep):
     """The FMU point (Newton coupling) within 1e-6 C of the monolithic one (ε = |q|/C),
     forces to 1e-5 relative; both traces hold every bearing by its name."""

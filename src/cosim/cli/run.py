@@ -151,6 +151,8 @@ def _simulate(args: argparse.Namespace):
     overrides = _overrides(args)
     if args.system is not None and str(args.system).endswith(".toml"):
         return _simulate_file(args, overrides), None
+    if args.engine == "monolithic" and _is_system_ssp(args.system):
+        return _simulate_system_ssp_monolithic(args, overrides), None
     if args.engine == "cosim" and _is_system_ssp(args.system):
         from cosim.errors import InputError
         from cosim.system_cosim import simulate_system_ssp
@@ -201,6 +203,32 @@ def _simulate(args: argparse.Namespace):
         check_unbalance(params.unbalance, params.speed)
         summary = monolithic.simulate(params, args.out, bearing=bearing, periods=args.periods)
     return summary, params
+
+
+def _simulate_system_ssp_monolithic(args: argparse.Namespace, overrides: dict) -> dict:
+    """The monolithic run of a system file's SSP: the file its structure FMU carries, with
+    the structure's SSP parameters (as for the paper's SSP, the bearing FMUs' own
+    parameters do not enter the monolithic engine)."""
+    from cosim import monolithic
+    from cosim.errors import InputError
+    from cosim.fmi.system_file import SYSTEM_PARAMETERS, with_parameters
+    from cosim.io.ssp import load_system as load_ssp
+    from cosim.system_cosim import _structure_component, system_of
+
+    if args.bearing is not None or "unbalance" in overrides:
+        raise InputError(
+            f"{args.system}: a system file's SSP runs the bearings and wheel unbalances of its "
+            "file: --bearing and --unbalance do not apply (cosim run FILE.toml --bearing ... "
+            "swaps the file's film bearings)"
+        )
+    spec = load_ssp(args.system)
+    name = _structure_component(spec)
+    _, system = system_of(spec, name)
+    known = {p for p, *_ in SYSTEM_PARAMETERS}
+    values = {k: v for k, v in spec.components[name].parameters.items() if k in known}
+    return monolithic.simulate_system(
+        with_parameters(system, values), args.out, periods=args.periods, overrides=overrides
+    )
 
 
 def _is_system_ssp(system) -> bool:
