@@ -73,17 +73,19 @@ def example_sweep(client, tmp_path_factory):
     """Two monolithic points and one through the FMUs of the example, 2 periods."""
     out = tmp_path_factory.mktemp("example_sweep")
     points = file_grid(EXAMPLE, [600.0, 900.0], [100.0], engine="monolithic", periods=2)
+    points += file_grid(EXAMPLE, [600.0], [100.0], [2.0], engine="monolithic", periods=2)
     points += file_grid(EXAMPLE, [900.0], [100.0], engine="cosim", periods=2)
     outcome = run_sweep(points, out, client=client, progress=False, keep_results=True)
     assert outcome.failed == 0, [r["reason"] for r in load_sweep(out / "sweep.csv")]
-    return out, {(r["engine"], r["speed"]): r for r in load_sweep(out / "sweep.csv")}
+    rows = load_sweep(out / "sweep.csv")
+    return out, {(r["engine"], r["speed"]): r for r in rows if r["unbalance_scale"] == 1.0}, rows
 
 
 def test_a_system_file_sweep_equals_runs_of_the_file_at_its_points(example_sweep, tmp_path):
     """Each monolithic point is `cosim run FILE --speed W` (its summary to 1e-12; sweep.csv
     keeps 10 digits), with columns per bearing and per mesh named after the file's; a
     second run skips them."""
-    out, rows = example_sweep
+    out, rows, every = example_sweep
     header = (out / "sweep.csv").read_text().split("\n", 1)[0].split(",")
     assert [c[len("eps_max_") :] for c in header if c.startswith("eps_max_")] == NAMES
     assert {"dynamic_factor_stage1", "dynamic_factor_stage2", "system"} <= set(header)
@@ -126,6 +128,22 @@ def test_a_system_file_sweep_equals_runs_of_the_file_at_its_points(example_sweep
                 assert math.isnan(row[f"eps_max_{name}"])
             else:
                 assert row[f"eps_max_{name}"] == pytest.approx(f["eps_max"], rel=1e-9)
+    # the unbalances scaled: `cosim run FILE --unbalance-scale 2`
+    (scaled,) = [r for r in every if r["unbalance_scale"] == 2.0]
+    with threadpool_limits(limits=1):
+        assert (
+            main(
+                ["run", str(EXAMPLE), "--engine", "monolithic", "--speed", "600",
+                 "--unbalance-scale", "2", "--periods", "2", "--out", str(tmp_path / "x2")]
+            )
+            == 0
+        )  # fmt: skip
+    run = json.loads((tmp_path / "x2" / "summary.json").read_text())
+    kept = json.loads((Path(scaled["run_dir"]) / "summary.json").read_text())
+    assert kept["bearing_force_p2p"] == pytest.approx(run["bearing_force_p2p"], rel=1e-12)
+    assert run["unbalance_scale"] == 2.0
+    once = json.loads((tmp_path / "w600" / "summary.json").read_text())["bearing_force_p2p"]
+    assert kept["bearing_force_p2p"] != pytest.approx(once, rel=1e-3)
     points = file_grid(EXAMPLE, [600.0, 900.0], [100.0], engine="monolithic", periods=2)
     assert run_sweep(points, out, workers=1, progress=False).skipped == 2
 
@@ -136,7 +154,7 @@ def test_a_system_files_ssp_runs_monolithically_as_its_file(example_sweep, tmp_p
     point of the file at 900 rad/s, to 1e-12."""
     from cosim.system_cosim import system_ssp_path
 
-    _, rows = example_sweep
+    _, rows, _ = example_sweep
     with threadpool_limits(limits=1):
         assert (
             main(
@@ -154,7 +172,7 @@ def test_a_system_files_ssp_runs_monolithically_as_its_file(example_sweep, tmp_p
 def test_a_system_file_sweep_through_its_fmus_equals_the_monolithic_one(example_sweep):
     """The FMU point (Newton coupling) within 1e-6 C of the monolithic one (ε = |q|/C),
     forces to 1e-5 relative; both traces hold every bearing by its name."""
-    out, rows = example_sweep
+    out, rows, _ = example_sweep
     fmu, mono = rows[("cosim", 900.0)], rows[("monolithic", 900.0)]
     for name in NAMES[:4]:  # the film bearings
         assert abs(fmu[f"eps_max_{name}"] - mono[f"eps_max_{name}"]) < 1e-6, name
@@ -184,7 +202,7 @@ def test_the_slow_window_is_one_revolution_of_the_output_shaft_at_the_points_spe
 def test_a_system_file_sweep_plots_every_bearing_by_its_name(example_sweep):
     from cosim.analysis.sweep_plots import plot_sweep
 
-    out, _ = example_sweep
+    out, _, _ = example_sweep
     names = sorted(p.name for p in plot_sweep(out))
     assert names == sorted(
         [
@@ -194,6 +212,7 @@ def test_a_system_file_sweep_plots_every_bearing_by_its_name(example_sweep):
             "forces_vs_speed_monolithic.png",
             "orbits_T100_x1_cosim.png",
             "orbits_T100_x1_monolithic.png",
+            "orbits_T100_x2_monolithic.png",
         ]
     )
 

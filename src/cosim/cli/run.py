@@ -49,6 +49,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         f"{MAX_UNBALANCE_VELOCITY:g} m/s / speed (ISO 1940 G 4000: 5.7 mm at 700 rad/s)",
     )
     p.add_argument(
+        "--unbalance-scale",
+        type=float,
+        help="system file only: factor on every wheel's unbalance (default 1), as cosim "
+        "sweep FILE.toml --unbalance-scale",
+    )
+    p.add_argument(
         "--periods",
         type=int,
         default=256,
@@ -81,6 +87,15 @@ def check_arguments(args: argparse.Namespace) -> None:
     if args.speed is not None and not 0 < args.speed <= limits.MAX_SPEED:
         raise InputError(f"--speed {args.speed!r} rad/s out of range: must be in "
                          f"(0, {limits.MAX_SPEED:g}] rad/s")  # fmt: skip
+    scale = getattr(args, "unbalance_scale", None)
+    if scale is not None:
+        if not (math.isfinite(scale) and scale >= 0):
+            raise InputError(f"--unbalance-scale {scale!r} out of range: must be >= 0")
+        if args.system is None or not str(args.system).endswith(".toml"):
+            raise InputError(
+                "--unbalance-scale is for a system file FILE.toml (its wheels' unbalances); "
+                "the paper's system and SSPs take --unbalance (m)"
+            )
     if args.unbalance is not None:  # at the run's speed once known (the SSP's, the model's)
         limits.check_unbalance(args.unbalance, args.speed or 0.0)
     limits.output_folder(args.out)
@@ -267,5 +282,7 @@ def _simulate_file(args: argparse.Namespace, overrides: dict) -> dict:
             )
     return simulate_file(
         args.system, args.out, engine=args.engine, bearing=args.bearing, periods=args.periods,
-        coupling=args.coupling, tolerance=args.tolerance, **overrides,
+        coupling=args.coupling, tolerance=args.tolerance,
+        unbalance_scale=1.0 if args.unbalance_scale is None else args.unbalance_scale,
+        **overrides,
     )  # fmt: skip
