@@ -67,7 +67,7 @@ MAX_L_OVER_D = 2.0
 KEY_COLUMNS = [
     "speed", "torque", "unbalance", "bearing", "engine", "periods", "viscosity", "l_over_d",
 ]  # fmt: skip
-#: the key of a system file's point: the file (as given) and the factor on its unbalances
+#: the key of a system file's point: the file (its path) and the factor on its unbalances
 #: (its ``unbalance``, ``viscosity`` and ``l_over_d`` are empty: the file gives them)
 FILE_KEY_COLUMNS = [*KEY_COLUMNS, "system", "unbalance_scale"]
 #: a system file's ``bearing``: each bearing as the file gives it (no swap)
@@ -390,10 +390,11 @@ def file_grid(
 ) -> list[SweepPoint]:
     """The full factorial set of a system file's points (speeds rad/s, torques N·m,
     factors on the file's unbalances, bearing swaps :data:`FILE_BEARINGS`); the file is
-    validated here (SystemFileError naming its faults)."""
+    validated here (SystemFileError naming its faults) and named by its absolute path."""
     from cosim.physics.system import load_system
 
     load_system(system)
+    system = Path(system).resolve()  # the key: the same file from any working directory
     lists = [list(x) for x in (speeds, torques, unbalance_scales, bearings)]
     speeds, torques, scales, bearings = lists
     size = math.prod(len(x) for x in lists)
