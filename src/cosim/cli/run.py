@@ -36,7 +36,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "film_model (default: the SSP's own; nonlinear for the paper's system). finite: the "
         "finite-length (Reynolds, Swift-Stieber) bearing, FiniteJournalBearing.fmu with "
         "--engine cosim (the paper's system: paper_finite.ssp). rolling: the paper's system "
-        "on deep-groove ball bearings (paper_rolling.ssp; without SYSTEM, --engine cosim only)",
+        "on deep-groove ball bearings (paper_rolling.ssp; without SYSTEM, --engine cosim only). "
+        "A system file FILE.toml: every film bearing becomes short (nonlinear), finite or "
+        "linear (the short film's coefficients) in both engines; spring bearings stay",
     )
     p.add_argument("--speed", type=float, help="pinion speed, rad/s (default 700 or the SSP's)")
     p.add_argument("--torque", type=float, help="input torque, N·m (default 200 or the SSP's)")
@@ -45,6 +47,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=float,
         help="mass eccentricity m·e, m (default 0.5e-3 or the SSP's); at most "
         f"{MAX_UNBALANCE_VELOCITY:g} m/s / speed (ISO 1940 G 4000: 5.7 mm at 700 rad/s)",
+    )
+    p.add_argument(
+        "--unbalance-scale",
+        type=float,
+        help="system file only: factor on every wheel's unbalance (default 1), as cosim "
+        "sweep FILE.toml --unbalance-scale",
     )
     p.add_argument(
         "--periods",
@@ -79,6 +87,15 @@ def check_arguments(args: argparse.Namespace) -> None:
     if args.speed is not None and not 0 < args.speed <= limits.MAX_SPEED:
         raise InputError(f"--speed {args.speed!r} rad/s out of range: must be in "
                          f"(0, {limits.MAX_SPEED:g}] rad/s")  # fmt: skip
+    scale = getattr(args, "unbalance_scale", None)
+    if scale is not None:
+        if not (math.isfinite(scale) and scale >= 0):
+            raise InputError(f"--unbalance-scale {scale!r} out of range: must be >= 0")
+        if args.system is None or not str(args.system).endswith(".toml"):
+            raise InputError(
+                "--unbalance-scale is for a system file FILE.toml (its wheels' unbalances); "
+                "the paper's system and SSPs take --unbalance (m)"
+            )
     if args.unbalance is not None:  # at the run's speed once known (the SSP's, the model's)
         limits.check_unbalance(args.unbalance, args.speed or 0.0)
     limits.output_folder(args.out)
@@ -157,6 +174,8 @@ def _simulate(args: argparse.Namespace):
     overrides = _overrides(args)
     if args.system is not None and str(args.system).endswith(".toml"):
         return _simulate_file(args, overrides), None
+    if args.engine == "monolithic" and _is_system_ssp(args.system):
+        return _simulate_system_ssp_monolithic(args, overrides), None
     if args.engine == "cosim" and _is_system_ssp(args.system):
         from cosim.errors import InputError
         from cosim.system_cosim import simulate_system_ssp
@@ -164,7 +183,8 @@ def _simulate(args: argparse.Namespace):
         if args.bearing is not None or "unbalance" in overrides:
             raise InputError(
                 f"{args.system}: a system file's SSP runs its own bearing FMUs and wheel "
-                "unbalances: --bearing and --unbalance do not apply"
+                "unbalances: --bearing and --unbalance do not apply (cosim run FILE.toml "
+                "--bearing ... swaps the file's film bearings and builds that SSP)"
             )
         summary = simulate_system_ssp(
             args.system, args.out, coupling=args.coupling, periods=args.periods,
@@ -208,6 +228,32 @@ def _simulate(args: argparse.Namespace):
     return summary, params
 
 
+def _simulate_system_ssp_monolithic(args: argparse.Namespace, overrides: dict) -> dict:
+    """The monolithic run of a system file's SSP: the file its structure FMU carries, with
+    the structure's SSP parameters (as for the paper's SSP, the bearing FMUs' own
+    parameters do not enter the monolithic engine)."""
+    from cosim import monolithic
+    from cosim.errors import InputError
+    from cosim.fmi.system_file import SYSTEM_PARAMETERS, with_parameters
+    from cosim.io.ssp import load_system as load_ssp
+    from cosim.system_cosim import _structure_component, system_of
+
+    if args.bearing is not None or "unbalance" in overrides:
+        raise InputError(
+            f"{args.system}: a system file's SSP runs the bearings and wheel unbalances of its "
+            "file: --bearing and --unbalance do not apply (cosim run FILE.toml --bearing ... "
+            "swaps the file's film bearings)"
+        )
+    spec = load_ssp(args.system)
+    name = _structure_component(spec)
+    _, system = system_of(spec, name)
+    known = {p for p, *_ in SYSTEM_PARAMETERS}
+    values = {k: v for k, v in spec.components[name].parameters.items() if k in known}
+    return monolithic.simulate_system(
+        with_parameters(system, values), args.out, periods=args.periods, overrides=overrides
+    )
+
+
 def _is_system_ssp(system) -> bool:
     """Whether ``system`` is the SSP of a system file (a SystemStructure component)."""
     if system is None or not str(system).endswith(".ssp") or not Path(system).is_file():
@@ -222,25 +268,29 @@ def _is_system_ssp(system) -> bool:
 
 
 def _simulate_file(args: argparse.Namespace, overrides: dict) -> dict:
-    """The monolithic run of a system file (issue 19)."""
-    from cosim import monolithic
+    """A run of a system file (issue 19), monolithic or through its FMUs; ``--bearing``
+    swaps every film bearing's model in both (:mod:`cosim.system_runs`)."""
     from cosim.errors import InputError
+    from cosim.system_runs import SWAPS, read_data, simulate_file, spring_bearings
 
     if "unbalance" in overrides:
         raise InputError("--unbalance: a system file gives each wheel's unbalance (kg m)")
-    if args.engine == "cosim":
-        from cosim.system_cosim import simulate_system_ssp, system_ssp_path
-
-        if args.bearing is not None:
+    if args.bearing is not None:
+        if args.bearing not in SWAPS:
             raise InputError(
-                f"--bearing {args.bearing}: a system file's SSP runs each bearing's own model "
-                "(the file's model = ...); --bearing swaps them with --engine monolithic only"
+                f"--bearing {args.bearing}: a system file's bearings swap to "
+                f"{', '.join(SWAPS)} (the rolling-element swap is the paper SSP's only)"
             )
-        return simulate_system_ssp(
-            system_ssp_path(args.system), args.out, coupling=args.coupling,
-            periods=args.periods, tolerance=args.tolerance, **overrides,
-        )  # fmt: skip
-    return monolithic.simulate_system(
-        args.system, args.out, bearing=args.bearing or "nonlinear", periods=args.periods,
-        overrides=overrides,
+        springs = spring_bearings(read_data(args.system))
+        if springs:
+            print(
+                f"cosim run: note: --bearing {args.bearing} swaps the film bearings; the "
+                f"spring bearings {', '.join(springs)} keep their K and C",
+                file=sys.stderr,
+            )
+    return simulate_file(
+        args.system, args.out, engine=args.engine, bearing=args.bearing, periods=args.periods,
+        coupling=args.coupling, tolerance=args.tolerance,
+        unbalance_scale=1.0 if args.unbalance_scale is None else args.unbalance_scale,
+        **overrides,
     )  # fmt: skip
