@@ -45,6 +45,16 @@ Outputs b1_omega … b4_omega give each journal's shaft speed (the pinion
 shaft's +speed for bearings 1, 2, the gear shaft's −speed·z1/z2 for 3, 4),
 to connect to the bearing FMUs' omega inputs.
 
+Inputs ``speed_in`` (rad/s) and ``torque_in`` (N·m) drive the pinion shaft
+(run-ups, coast-downs, a motor model in another tool; docs/guide/run-ups.md):
+each is read as its value at the END of the next doStep (the structure's step
+is implicit, as the bearing inputs the master iterates are), and varies
+linearly over the step from the value the previous step ended at. Never set,
+they follow the parameters ``speed`` and ``torque``, which remain the operating
+point the structure is built at (static state, operating centre distance,
+modal damping basis, time step). b{b}_omega follow speed_in at once (direct
+feedthrough), so the bearings can turn at the step's end speed.
+
 Initialization Mode is entered once per instance: setupExperiment or
 enterInitializationMode again after the run started (without fmi2Reset) is
 logged as an error and the instance then refuses doStep until fmi2Reset or a
@@ -135,6 +145,7 @@ class GearShaftStructure(Fmi2Slave):
         self._inputs_version = 0  # counts input changes (the static state follows them)
         self._started_at = -1
         self._reinitialised = ""  # what the importer did wrong (steps refused until reset)
+        self._drive_in = {"speed_in": None, "torque_in": None}  # None: the parameter's value
 
         ports = Ports(self)
         for name, kind, unit, desc in STRUCTURE_PARAMETERS:
@@ -168,7 +179,16 @@ class GearShaftStructure(Fmi2Slave):
             ports.output(
                 f"b{b + 1}_omega", "rad/s",
                 f"bearing {b + 1}: shaft speed of the journal ({shaft}), for the bearing's omega",
-                self._speed_getter(b),
+                self._speed_getter(b), depends=("speed_in",),
+            )  # fmt: skip
+        for name, unit, parameter, desc in (
+            ("speed_in", "rad/s", "speed", "pinion shaft speed at the end of the next doStep"),
+            ("torque_in", "N.m", "torque", "input torque at the end of the next doStep"),
+        ):
+            ports.input(
+                name, unit, f"{desc} (linear over the step; never set: the parameter "
+                f"{parameter}, the operating point the structure is built at)",
+                self._drive_getter(name, parameter), self._drive_setter(name),
             )  # fmt: skip
         ports.initial_depends_on_inputs = True  # the static state follows the bearing inputs
         # The master moves all bearing inputs in one setReal and reads all
@@ -240,7 +260,42 @@ class GearShaftStructure(Fmi2Slave):
         return getter
 
     def _speed_getter(self, b):
-        return lambda: self._ensure_model().params.bearing_speed(b)
+        def getter():
+            params = self._ensure_model().params
+            speed = self._drive_in["speed_in"]
+            if speed is None or speed == params.speed:
+                return params.bearing_speed(b)
+            return speed if b < 2 else speed * params.gear_speed / params.speed
+
+        return getter
+
+    def _drive_getter(self, name, parameter):
+        def getter():
+            value = self._drive_in[name]
+            return float(self._par[parameter] if value is None else value)
+
+        return getter
+
+    def _drive_setter(self, name):
+        def setter(value):
+            self._drive_in = {**self._drive_in, name: float(value)}
+
+        return setter
+
+    def _drive_targets(self, stepper, count: int) -> list[tuple]:
+        """(speed, torque) at the end of each of ``count`` sub-steps: linear from the
+        drive's state to the inputs; (None, None) while the inputs were never set."""
+        speed, torque = self._drive_in["speed_in"], self._drive_in["torque_in"]
+        if speed is None and torque is None:
+            return [(None, None)] * count
+        ds = stepper.drive_state
+        w1 = ds.speed if speed is None else speed
+        t1 = ds.torque if torque is None else torque
+        return [
+            (ds.speed + (w1 - ds.speed) * k / count if k < count else w1,
+             ds.torque + (t1 - ds.torque) * k / count if k < count else t1)
+            for k in range(1, count + 1)
+        ]  # fmt: skip
 
     def _global_getter(self, name):
         def getter():
@@ -367,8 +422,8 @@ class GearShaftStructure(Fmi2Slave):
         start = stepper.get_state()
         bearings = self._linearisation()
         try:
-            for _ in range(count):
-                stepper.step(bearings, dt=dt)
+            for speed, torque in self._drive_targets(stepper, count):
+                stepper.step(bearings, dt=dt, speed=speed, torque=torque)
         except CosimError as err:
             stepper.set_state(start)  # the importer may retry from where the step began
             self.log(f"{self.instance_name}: step at t = {current_time:.9g} s: {err}",
@@ -383,6 +438,7 @@ class GearShaftStructure(Fmi2Slave):
             "par": self._par,
             "u": self._u.copy(),
             "set": self._set if self._set is self._all_set else self._set.copy(),
+            "drive_in": self._drive_in,
             "stepper": None if self._stepper is None else self._stepper.get_state(),
         }
 
@@ -393,6 +449,7 @@ class GearShaftStructure(Fmi2Slave):
             self._ensure_model()
         self._u = state["u"].copy()
         self._set = state["set"] if state["set"] is self._all_set else state["set"].copy()
+        self._drive_in = state.get("drive_in", {"speed_in": None, "torque_in": None})
         self._started_at = -1  # (Initialization Mode: the static state follows the inputs)
         self._reinitialised = ""  # a restored state is a state the run can go on from
         if state["stepper"] is None:

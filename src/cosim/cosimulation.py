@@ -501,6 +501,7 @@ def simulate(
     bearing: str | None = None,
     tolerance: float = 1e-9,
     coupling_options: dict | None = None,
+    speed_profile=None,
 ) -> dict:
     """Co-simulate an SSP system through its FMUs; writes results.csv and summary.json.
 
@@ -519,6 +520,12 @@ def simulate(
         tolerance: relative interface tolerance of the master.
         coupling_options: keyword options of the coupling (e.g. ``{"reuse": 4}``
             for iqn-ils; see :mod:`cosim.master.coupling`).
+        speed_profile: a :class:`~cosim.physics.drive.SpeedProfile` (run-up,
+            coast-down): the structure is set up at its speed at t = 0 (``speed``
+            must then be None), the master steps one mesh period at its top speed
+            over steps_per_mesh_period and, before each step, sets the structure's
+            ``speed_in`` to the profile's speed at the step's end and each bearing's
+            omega input to the structure's b{b}_omega; results.csv gets drive_speed.
 
     Returns:
         The summary dict. A failure keeps the accepted steps on disk and
@@ -552,10 +559,18 @@ def simulate(
             from cosim.fmi.build import ensure_built
 
             swap = ensure_built()[BEARING_FMUS[bearing]]
+    if speed_profile is not None:
+        if speed is not None:
+            raise InputError("--speed and --speed-profile: give one (the profile's speed at "
+                             "t = 0 is the run's operating point)")  # fmt: skip
+        speed = speed_profile.start
     with interrupts.deferred():  # Ctrl-C / SIGTERM wait for the FMUs' code to return
         run = instantiate(spec, roles, speed, torque, unbalance, swap, film_model)
         try:
-            return _run(run, spec, roles, algo, out_dir, periods, tolerance, speed is not None)
+            return _run(
+                run, spec, roles, algo, out_dir, periods, tolerance, speed is not None,
+                speed_profile,
+            )  # fmt: skip
         finally:
             run.close()
 
@@ -590,13 +605,32 @@ def _check_experiment(spec, h: float, speed_overridden: bool) -> None:
 
 
 def _run(
-    run: CoSimRun, spec, roles: Roles, algo, out_dir, periods, tolerance, speed_overridden=False
+    run: CoSimRun,
+    spec,
+    roles: Roles,
+    algo,
+    out_dir,
+    periods,
+    tolerance,
+    speed_overridden=False,
+    profile=None,
 ) -> dict:
     structure = FMUStructure(run.structure)
     get = run.structure.value
     steps_per_period = int(get("steps_per_mesh_period"))
     z1 = int(get("teeth_pinion"))
     h = 2 * np.pi / (abs(run.speeds[0]) * z1) / steps_per_period
+    steps = periods * steps_per_period
+    revolution = steps_per_period * z1
+    drive = None
+    if profile is not None:
+        from cosim.monolithic import profile_summary, revolution_steps
+        from cosim.physics.drive import run_steps
+
+        h, steps = run_steps(profile, z1, steps_per_period, periods)
+        profile = profile.over(steps * h)
+        revolution = revolution_steps(profile.speed_at(steps * h), h)
+        drive = _DriveLink(run)
     _check_experiment(spec, h, speed_overridden)
     # Each bearing's Jacobian source, from what its FMU offers (decided at the
     # structure's own static journal positions, at rest)
@@ -611,11 +645,11 @@ def _run(
         jacobians.append(note + comp.source)
         if follows_its_own_time(inst, inst.refs(ports.motion), inst.refs(ports.force), start[b], h):
             timed.append(inst)
-    steps = periods * steps_per_period
     predictor = PeriodicPredictor(steps_per_period) if algo.iterative else None
     recorder = RunRecorder(
-        out_dir, steps, steps_per_period * z1, run.clearances, get("static_mesh_force_max")
-    )
+        out_dir, steps, revolution, run.clearances, get("static_mesh_force_max"),
+        drive=profile is not None,
+    )  # fmt: skip
     kinds = sorted({bearing_kind(b) for b in run.bearings})
     extra = {
         "engine": "cosim",
@@ -628,6 +662,9 @@ def _run(
         "bearing_parameter_mismatch": list(run.parameter_mismatches),
         "bearing_stepped": [inst in timed for inst in run.bearings],
     }
+    if profile is not None:
+        extra.update(profile_summary(profile, h, steps))
+        extra["bearing_omega_driven"] = drive.driven
     if "film_model" in run.structure.variables:  # the structure's own bearing model
         from cosim.fmi.system import FILM_MODEL_CODES
 
@@ -654,7 +691,10 @@ def _run(
         )
     u = structure.interface_outputs()
     mesh_force, te = structure.monitors()
-    recorder.record(0.0, u[:, :2], u[:, 2:], forces, mesh_force, te, 0)
+    recorder.record(
+        0.0, u[:, :2], u[:, 2:], forces, mesh_force, te, 0,
+        drive_speed=None if profile is None else profile.start,
+    )  # fmt: skip
     master = CoSimulation(
         structure, bearings, algo, run.clearances, run.speeds, tolerance, predictor=predictor,
         timed=TimedBearings(timed),
@@ -664,12 +704,17 @@ def _run(
     try:
         for k in range(steps):
             interrupts.check()  # a signal noted while FMU code ran stops here
+            speed = None
+            if drive is not None:  # the speed the step ends at (the structure is implicit)
+                speed = profile.speed_at((k + 1) * h)
+                drive.set_speed(speed)
             u = master.step(t, h)
             t = (k + 1) * h
             mesh_force, te = structure.monitors()
             recorder.record(
-                t, u[:, :2], u[:, 2:], master.last_forces, mesh_force, te, master.last_iterations
-            )
+                t, u[:, :2], u[:, 2:], master.last_forces, mesh_force, te, master.last_iterations,
+                drive_speed=speed,
+            )  # fmt: skip
     except CosimError as err:
         reason = f"step {recorder.steps_done + 1}, t = {t:.6g} s: {err}"
         extra.update(master.stats.as_dict())
@@ -685,3 +730,41 @@ def _run(
     extra.update(stats)
     summary = recorder.summary(**extra)
     return summary
+
+
+class _DriveLink:
+    """The master's side of a speed profile: the structure's ``speed_in`` and, per
+    bearing, the omega input the structure's b{b}_omega feeds (set by the master
+    before each step, the bearings then turn at the step's end speed)."""
+
+    def __init__(self, run: CoSimRun) -> None:
+        self.structure = run.structure
+        if "speed_in" not in self.structure.variables:
+            raise InputError(
+                f"structure FMU {self.structure.path.name} has no input speed_in: rebuild it "
+                "(cosim build) for --speed-profile"
+            )
+        self.speed_ref = self.structure.refs(["speed_in"])
+        self.omega_refs = self.structure.refs(
+            [f"b{b}_omega" for b in range(1, len(run.bearings) + 1)]
+        )
+        self.targets = []
+        self.driven = []
+        for inst in run.bearings:
+            var = inst.variables.get("omega")
+            # a linear bearing keeps its coefficients of the operating point (as the
+            # monolithic engine's does): re-linearising at each omega is another model
+            if var is not None and var.causality == "input" and bearing_kind(inst) != "linear":
+                self.targets.append((inst, inst.refs(["omega"])))
+                self.driven.append(True)
+            else:  # its speed is its own (a parameter, or none at all)
+                self.targets.append(None)
+                self.driven.append(False)
+
+    def set_speed(self, speed: float) -> None:
+        """The driving shaft's speed (rad/s) at the end of the next step."""
+        self.structure.set(self.speed_ref, [speed])
+        omegas = self.structure.get(self.omega_refs)
+        for target, omega in zip(self.targets, omegas, strict=True):
+            if target is not None:
+                target[0].set(target[1], [float(omega)])

@@ -30,6 +30,7 @@ def simulate(
     out_dir: Path,
     bearing: str = "nonlinear",
     periods: int = 256,
+    speed_profile=None,
 ) -> dict:
     """Run the monolithic solver; writes results.csv and summary.json in out_dir.
 
@@ -43,6 +44,11 @@ def simulate(
             Reynolds-equation bearing's table; the static state and the
             operating geometry then use it too).
         periods: number of mesh periods to simulate.
+        speed_profile: a :class:`~cosim.physics.drive.SpeedProfile` (run-up,
+            coast-down): the system is built at its speed at t = 0, steps by one
+            mesh period at its top speed / steps_per_mesh_period, and the driving
+            shaft follows it (a file's profile sets the run's length, a ramp's
+            ``periods`` of its top speed); results.csv gets ``drive_speed``.
 
     Returns:
         The summary dict (also in summary.json). A failure during the run is
@@ -55,36 +61,74 @@ def simulate(
         raise InputError(f"periods = {periods} must be >= 1 mesh period")
     if bearing == "finite":
         params = params.with_(film_model="finite")
+    steps = periods * params.steps_per_mesh_period
+    h = params.time_step
+    if speed_profile is not None:
+        params = params.with_(speed=speed_profile.start)
+        h, steps = profile_steps(params, speed_profile, periods)
+        speed_profile = speed_profile.over(steps * h)
     model = GearShaftModel(params)
     bearings = model.linear_bearings if bearing == "linear" else model.nonlinear_bearings
     if bearing == "nonlinear" and params.film_model == "finite":
         bearing = "finite"  # name the model that ran
     stepper = StructureStepper(model)
-    steps = periods * params.steps_per_mesh_period
     recorder = RunRecorder(
         out_dir,
         steps,
-        params.steps_per_mesh_period * params.gear.teeth_pinion,
+        revolution_steps(speed_profile.speed_at(steps * h), h) if speed_profile is not None
+        else params.steps_per_mesh_period * params.gear.teeth_pinion,
         np.array([b.clearance for b in params.bearings]),
         model.quasi_static_mesh_force_max(),
-    )
+        drive=speed_profile is not None,
+    )  # fmt: skip
     extra = {
         "engine": "monolithic", "bearing": bearing, "film_model": params.film_model,
         "periods": periods,
     }  # fmt: skip
-    return _march(stepper, bearings, steps, params.time_step, recorder, extra)
+    if speed_profile is not None:
+        extra.update(profile_summary(speed_profile, h, steps))
+    return _march(stepper, bearings, steps, h, recorder, extra, speed_profile)
 
 
-def _march(stepper, bearings, steps: int, h: float, recorder: RunRecorder, extra: dict) -> dict:
+def profile_steps(params: SystemParameters, profile, periods: int) -> tuple[float, int]:
+    """(step h s, steps) of a run of ``params`` on a speed profile
+    (:func:`cosim.physics.drive.run_steps`)."""
+    from cosim.physics.drive import run_steps
+
+    return run_steps(profile, params.gear.teeth_pinion, params.steps_per_mesh_period, periods)
+
+
+def revolution_steps(speed: float, h: float) -> int:
+    """Steps of h (s) in one pinion revolution at ``speed`` (rad/s), at least 1."""
+    return max(1, round(2 * np.pi / (speed * h)))
+
+
+def profile_summary(profile, h: float, steps: int) -> dict:
+    """summary.json's figures of a speed profile."""
+    return {
+        "speed_profile": profile.source,
+        "speed_start": profile.start,
+        "speed_end": profile.speed_at(steps * h),
+        "speed_top": profile.top,
+        "time_step_s": h,
+    }
+
+
+def _march(
+    stepper, bearings, steps: int, h: float, recorder: RunRecorder, extra: dict, profile=None
+) -> dict:
     """Run ``steps`` nominal steps of ``h`` (s) under a :class:`StepControl`, recording
     each; the run's summary (``extra`` added). A failed step ends the run with
     :class:`RunFailed` (a "failed" summary written), an interruption with an
-    "interrupted" summary."""
+    "interrupted" summary. ``profile``: the driving shaft's speed profile (a
+    :class:`~cosim.physics.drive.SpeedProfile`), or None for a constant speed."""
     # A singular Newton matrix is a numerical failure like non-convergence: cut too.
     control = StepControl(retry=(CosimError, np.linalg.LinAlgError))
 
     def attempt(t: float, h: float) -> int:
-        return stepper.step(bearings, h).iterations
+        if profile is None:
+            return stepper.step(bearings, h).iterations
+        return stepper.step(bearings, h, speed=profile.speed_at(t + h)).iterations
 
     try:
         recorder.record_outputs(stepper.start(bearings))

@@ -39,6 +39,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "on deep-groove ball bearings (paper_rolling.ssp; without SYSTEM, --engine cosim only)",
     )
     p.add_argument("--speed", type=float, help="pinion speed, rad/s (default 700 or the SSP's)")
+    p.add_argument(
+        "--speed-profile",
+        metavar="START:STOP|FILE.csv",
+        help="run-up or coast-down of the pinion shaft: START:STOP rad/s, a linear ramp over "
+        "the run (--periods mesh periods at the top speed), or a CSV file with columns time "
+        "(s, from 0), speed (rad/s), linear between its rows, the run ending at its last time. "
+        "The system is set up at the speed at t = 0; the step is one mesh period at the top "
+        "speed / 32; results.csv gets drive_speed (docs/guide/run-ups.md)",
+    )
     p.add_argument("--torque", type=float, help="input torque, N·m (default 200 or the SSP's)")
     p.add_argument(
         "--unbalance",
@@ -81,6 +90,26 @@ def check_arguments(args: argparse.Namespace) -> None:
                          f"(0, {limits.MAX_SPEED:g}] rad/s")  # fmt: skip
     if args.unbalance is not None:  # at the run's speed once known (the SSP's, the model's)
         limits.check_unbalance(args.unbalance, args.speed or 0.0)
+    if getattr(args, "speed_profile", None) is not None:
+        from cosim.physics.drive import speed_profile
+
+        if args.speed is not None:
+            raise InputError(
+                "--speed and --speed-profile: give one (the profile's speed at t = 0 is the "
+                "run's operating point)"
+            )
+        system = str(args.system or "")
+        if system.endswith(".toml") or _is_system_ssp(args.system):
+            raise InputError(
+                f"--speed-profile: {args.system}: run-ups run the paper's layout (its SSP "
+                "systems, or none) so far, not a system file's"
+            )
+        args.profile = speed_profile(args.speed_profile)
+        top = args.profile.top
+        if args.unbalance is not None:
+            limits.check_unbalance(args.unbalance, top)
+    else:
+        args.profile = None
     limits.output_folder(args.out)
 
 
@@ -166,7 +195,8 @@ def _simulate(args: argparse.Namespace):
     if args.engine == "cosim":
         summary = cosimulation.simulate(
             args.system, args.out, coupling=args.coupling, periods=args.periods,
-            bearing=args.bearing, tolerance=args.tolerance, **overrides,
+            bearing=args.bearing, tolerance=args.tolerance, speed_profile=args.profile,
+            **overrides,
         )  # fmt: skip
         if args.plot:  # plots on the system's own structure parameters (clearances, speed)
             film = summary.get("film_model")
@@ -195,8 +225,13 @@ def _simulate(args: argparse.Namespace):
         params = replace(params, **overrides)
         from cosim.limits import check_unbalance
 
-        check_unbalance(params.unbalance, params.speed)
-        summary = monolithic.simulate(params, args.out, bearing=bearing, periods=args.periods)
+        profile = args.profile
+        check_unbalance(params.unbalance, params.speed if profile is None else profile.top)
+        summary = monolithic.simulate(
+            params, args.out, bearing=bearing, periods=args.periods, speed_profile=profile
+        )
+    if args.profile is not None and params is not None:  # set up at the profile's start
+        params = replace(params, speed=args.profile.start)
     return summary, params
 
 

@@ -57,6 +57,7 @@ class RunRecorder:
         mesh_names=None,
         mount_names=None,
         mount_ground=None,
+        drive: bool = False,
     ) -> None:
         self.out_dir = Path(out_dir)
         self.names = (bearing_names, mesh_names, mount_names)
@@ -64,11 +65,15 @@ class RunRecorder:
         self.nm = 1 if mesh_names is None else len(mesh_names)
         self.n_mounts = len(mount_names or ())
         self._meshes = slice(1 + 6 * self.nb, 1 + 6 * self.nb + 2 * self.nm)
+        self._mounts = slice(self._meshes.stop, self._meshes.stop + 4 * self.n_mounts)
+        #: a run on a speed profile records the driving shaft's speed, drive_speed (rad/s)
+        self.drive = drive
         #: per mount (kx, ky, cx, cy) to ground, for the force it transmits
         self._ground = None if mount_ground is None else np.asarray(mount_ground, float)
         self.writer = ResultsWriter(
             self.out_dir / "results.csv",
-            result_columns(bearing_names, mesh_names, mount_names),
+            result_columns(bearing_names, mesh_names, mount_names)
+            + (["drive_speed"] if drive else []),
             on_block=self._digest,
         )
         self.steps = steps
@@ -98,10 +103,12 @@ class RunRecorder:
         iterations: int,
         mount_position=None,
         mount_velocity=None,
+        drive_speed: float | None = None,
     ) -> None:
         """One accepted step: journal positions q (m), velocities (m/s) and
         film forces (N), each shape (nb, 2); mesh force (N) and TE (m), one per mesh;
-        the pedestals' displacement (m) and velocity (m/s), (mounts, 2), if any."""
+        the pedestals' displacement (m) and velocity (m/s), (mounts, 2), if any; the
+        driving shaft's speed (rad/s) when the recorder has ``drive``."""
         row = self.writer.next_row()
         row[0] = t
         block = row[1 : 1 + 6 * self.nb].reshape(self.nb, 6)  # x y vx vy Fx Fy
@@ -112,9 +119,11 @@ class RunRecorder:
         meshes[0::2] = mesh_force
         meshes[1::2] = transmission_error
         if self.n_mounts:
-            mounts = row[self._meshes.stop :].reshape(self.n_mounts, 4)  # x y vx vy
+            mounts = row[self._mounts].reshape(self.n_mounts, 4)  # x y vx vy
             mounts[:, 0:2] = mount_position
             mounts[:, 2:4] = mount_velocity
+        if self.drive:
+            row[-1] = drive_speed
         self.writer.commit_row()
         self._count += 1
         self.iterations_sum += iterations
@@ -132,7 +141,7 @@ class RunRecorder:
         index = first + len(rows) - len(norms) + np.arange(len(norms))
         self._ring[index % self.window] = norms
         if self.n_mounts:
-            tail = rows[-len(norms) :, self._meshes.stop :]
+            tail = rows[-len(norms) :, self._mounts]
             self._mount_ring[index % self.window] = tail.reshape(len(norms), self.n_mounts, 4)
         # R from the second half of the run (after the start-up transient):
         # the step numbered k (1-based) counts when k > steps // 2
@@ -148,6 +157,7 @@ class RunRecorder:
             out.time, out.position, out.velocity, out.bearing_force,
             out.mesh_force, out.transmission_error, out.iterations,
             getattr(out, "mount_position", None), getattr(out, "mount_velocity", None),
+            getattr(out, "drive_speed", None),
         )  # fmt: skip
 
     def _mount_figures(self, ring) -> dict:

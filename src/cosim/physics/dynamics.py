@@ -17,12 +17,14 @@ the same numbers. Any other bearing model goes through the callback.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from cosim.physics._jit import njit
 from cosim.physics.bearing import _FILM_OK
+from cosim.physics.drive import Drive, DriveState, bearings_at_speeds
 from cosim.physics.newmark import (
     MAX_BACKTRACKS,
     CondensedNewmark,
@@ -96,6 +98,7 @@ class StepOutputs:
         mesh_force: total normal tooth force, N. transmission_error: mesh
         approach along the line of action, m. wheel_motion: (ux, uy) of the
         pinion and gear nodes, (2, 2) m. iterations: Newton iterations.
+        drive_speed: the driving (pinion) shaft's speed at that time, rad/s.
     """
 
     time: float
@@ -106,6 +109,7 @@ class StepOutputs:
     transmission_error: float
     wheel_motion: np.ndarray
     iterations: int
+    drive_speed: float = math.nan
 
 
 def build_integrator(
@@ -124,6 +128,8 @@ def build_integrator(
     modal = model.modal_form()
     forcing = [(model.static_forcing(model.static.pair), lambda t: 1.0)]
     forcing += model.unbalance_forcing()
+    # a drive's torque change (N·m) from the operating point's (cosim.physics.drive)
+    forcing.append((model.torque_forcing(model.static.pair), lambda t: 0.0))
     integrator = CondensedNewmark(
         np.ones_like(modal.stiffness),
         modal.damping,
@@ -207,11 +213,19 @@ class StructureStepper:
     Args:
         model: the assembled system; the run starts at t = 0 in the static
             equilibrium with zero velocity (the unbalance then starts the motion).
+
+    The driving shaft's speed and the input torque may change from step to step
+    (``step(..., speed=, torque=)``, :mod:`cosim.physics.drive`); the static state,
+    operating geometry and modal damping basis stay those of ``model.params``.
     """
 
     def __init__(self, model: GearShaftModel) -> None:
         self.model = model
-        self.dt = model.params.time_step
+        p = model.params
+        self.dt = p.time_step
+        self.drive = Drive(p.speed, p.torque, p.gear_speed / p.speed, p.gear_speed)
+        self.drive_state: DriveState = self.drive.initial()
+        self._at_speed: tuple = (None, None, None)  # (bearings, speed, model at that speed)
         self.integrator, self.modal = build_integrator(model)
         self._integrators = {self.dt: self.integrator}
         self._wheel = self.modal.shapes[self._wheel_dofs(), :]
@@ -259,6 +273,8 @@ class StructureStepper:
         """
         m = self.model
         self._bearings = bearings
+        self.drive_state = self.drive.initial()
+        self._force.drive["phase"] = 0.0
         x0 = m.static.x if x0 is None else x0
         eta0 = self.modal.to_modal(m.mass, x0)
         self.state = self.integrator.initial_state(
@@ -271,28 +287,67 @@ class StructureStepper:
         )
         return self.outputs
 
-    def step(self, bearings: BearingModel, dt: float | None = None) -> StepOutputs:
-        """Advance one step of dt (s; default the model's) with the given bearing model."""
+    def step(
+        self,
+        bearings: BearingModel,
+        dt: float | None = None,
+        speed: float | None = None,
+        torque: float | None = None,
+    ) -> StepOutputs:
+        """Advance one step of dt (s; default the model's) with the given bearing model.
+
+        Args:
+            speed: the driving shaft's speed at the end of the step (rad/s; default:
+                the current one). Over the step it changes linearly: the angle gains
+                the trapezoidal integral, the unbalance forces follow ω² and α, a
+                film bearing model turns at the new speed (linear coefficients and
+                forces given from outside stay as they are).
+            torque: the input torque at the end of the step (N·m; default the current).
+        """
         if self.state is None:
             self.start(bearings)
         dt = self.dt if dt is None else dt
         if dt not in self._integrators:
             self._integrators[dt] = build_integrator(self.model, dt)[0]
-        self._bearings = bearings
         integrator = self._integrators[dt]
+        ds = self.drive_state
+        drive = self.drive.advance(
+            ds, dt, ds.speed if speed is None else float(speed),
+            ds.torque if torque is None else float(torque),
+        )  # fmt: skip
+        weights = None
+        if not self.drive.nominal(drive):
+            t = self.state.time + dt
+            weights = np.array(
+                [1.0, *self.drive.unbalance_weights(t, drive), drive.torque - self.drive.torque0]
+            )
+            bearings = self._bearings_at(bearings, drive.speed)
+        self._force.drive["phase"] = drive.phase
+        self._bearings = bearings
         form = getattr(bearings, "kernel_form", None) if self.use_kernel else None
         if form is not None and integrator.diagonal:
-            self.state, rep = self._kernel_step(integrator, bearings, *form())
+            self.state, rep = self._kernel_step(integrator, bearings, *form(), weights=weights)
         else:
-            self.state, rep = integrator.step(self.state, self._force)
+            self.state, rep = integrator.step(self.state, self._force, weights=weights)
+        self.drive_state = drive
         f = rep.f - self.modal.interface_stiffness @ rep.y
         self.outputs = self._outputs(
             rep.y, rep.ydot, f, self._force.last["mesh_force"], rep.iterations
         )
         return self.outputs
 
+    def _bearings_at(self, bearings: BearingModel, speed: float) -> BearingModel:
+        """``bearings`` with film journals at the shafts' speeds for pinion speed ``speed``
+        (bearings 1, 2 on the pinion shaft, 3, 4 on the gear shaft)."""
+        if self._at_speed[0] is bearings and self._at_speed[1] == speed:
+            return self._at_speed[2]
+        w_p, w_g = self.drive.shaft_speeds(speed)
+        moved = bearings_at_speeds(bearings, [w_p if b < 2 else w_g for b in range(N_BEARINGS)])
+        self._at_speed = (bearings, speed, moved)
+        return moved
+
     def _kernel_step(
-        self, integrator: CondensedNewmark, bearings: BearingModel, kind: int, data
+        self, integrator: CondensedNewmark, bearings: BearingModel, kind: int, data, weights=None
     ) -> tuple[NewmarkState, StepReport]:
         """integrator.step(state, self._force) as one compiled kernel (same numbers)."""
         film, affine, finite = self._no_film, self._no_affine, self._no_finite
@@ -311,7 +366,8 @@ class StructureStepper:
         force = self._force
         r = _structure_step(
             _vector(state.x), _vector(state.v), _vector(state.a), t, coef, s_mass, s_damp,
-            forcing, integrator.forcing_weights(t), u, gain, flex, tol, max_it,
+            forcing, integrator.forcing_weights(t) if weights is None else weights, u, gain,
+            flex, tol, max_it,
             pts.z, pts.e, pts._wz, pts.slices, force.mesh_offset, force.shift, force.has_shift,
             kind, film, *affine, *finite,
         )  # fmt: skip
@@ -339,13 +395,14 @@ class StructureStepper:
             transmission_error=float(y[0] - self.model.static.mesh_offset),
             wheel_motion=wheel,
             iterations=iterations,
+            drive_speed=self.drive_state.speed,
         )
 
-    def get_state(self) -> tuple[NewmarkState, StepOutputs | None]:
+    def get_state(self) -> tuple[NewmarkState, StepOutputs | None, DriveState]:
         """A copy of the complete internal state (restoring it is exact)."""
-        return self.state.copy(), self.outputs
+        return self.state.copy(), self.outputs, self.drive_state
 
-    def set_state(self, saved: tuple[NewmarkState, StepOutputs | None]) -> None:
+    def set_state(self, saved: tuple[NewmarkState, StepOutputs | None, DriveState]) -> None:
         """Restore a state from :meth:`get_state`."""
-        state, outputs = saved
-        self.state, self.outputs = state.copy(), outputs
+        state, outputs, drive = saved
+        self.state, self.outputs, self.drive_state = state.copy(), outputs, drive

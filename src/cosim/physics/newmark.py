@@ -400,25 +400,32 @@ class CondensedNewmark:
         self._weights_at = (t, weights)
         return weights
 
-    def _diagonal_free(self, state: NewmarkState) -> tuple[np.ndarray, np.ndarray]:
+    def _diagonal_free(
+        self, state: NewmarkState, weights: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(x_free, Uᵀ[x_free, x, v, a]) of a diagonal system (compiled kernel)."""
+        if weights is None:
+            weights = self.forcing_weights(state.time + self.coef.dt)
         return _diagonal_free_response(
             _vector(state.x), _vector(state.v), _vector(state.a), self._coef,
-            self._solve_mass, self._solve_damping, self._forcing_vectors,
-            self.forcing_weights(state.time + self.coef.dt), self._u,
+            self._solve_mass, self._solve_damping, self._forcing_vectors, weights, self._u,
         )  # fmt: skip
 
-    def free_response(self, state: NewmarkState) -> np.ndarray:
-        """x_{n+1} with zero interface force: A⁻¹ (F(t+dt) + M(...) + C(...))."""
+    def free_response(self, state: NewmarkState, weights: np.ndarray | None = None) -> np.ndarray:
+        """x_{n+1} with zero interface force: A⁻¹ (F(t+dt) + M(...) + C(...)).
+
+        ``weights``: the forcing functions' values at t+dt (default: evaluated)."""
         if self.diagonal:
-            return self._diagonal_free(state)[0]
+            return self._diagonal_free(state, weights)[0]
         c = self.coef
         t = state.time + c.dt
         hist_m = c.a0 * state.x + c.a2 * state.v + c.a3 * state.a
         hist_c = c.a1 * state.x + c.a4 * state.v + c.a5 * state.a
         x_free = self._solve_mass @ hist_m + self._solve_damping @ hist_c
         if self._forcing_functions:
-            x_free += self._forcing_vectors @ self.forcing_weights(t)
+            if weights is None:
+                weights = self.forcing_weights(t)
+            x_free += self._forcing_vectors @ weights
         return x_free
 
     def step(
@@ -426,8 +433,12 @@ class CondensedNewmark:
         state: NewmarkState,
         force: InterfaceForce,
         y_guess: np.ndarray | None = None,
+        weights: np.ndarray | None = None,
     ) -> tuple[NewmarkState, StepReport]:
         """Advance one step; returns the new state and the Newton report.
+
+        ``weights``: the forcing functions' values at the end of the step (default:
+        the functions evaluated there; a drive gives its own, cosim.physics.drive).
 
         Raises:
             ConvergenceError: Newton did not converge in ``max_iterations``.
@@ -436,10 +447,10 @@ class CondensedNewmark:
         c = self.coef
         t = state.time + c.dt
         if self.diagonal:
-            x_free, proj = self._diagonal_free(state)
+            x_free, proj = self._diagonal_free(state, weights)
             y_free, y_n, yd_n, ya_n = proj
         else:
-            x_free = self.free_response(state)
+            x_free = self.free_response(state, weights)
             u = self._u
             y_free, y_n, yd_n, ya_n = (
                 _vector(u.T @ w) for w in (x_free, state.x, state.v, state.a)

@@ -832,6 +832,14 @@ class GearShaftModel:
         )
         return f
 
+    def torque_forcing(self, pair: SpurGearPair) -> np.ndarray:
+        """The change of :meth:`static_forcing` per N·m of input torque (1/m, 1):
+        the input torque and its balancing load torque (a drive's torque input)."""
+        f = np.zeros(self.layout.n_dof)
+        f[dof(self.layout.input_node, 5)] = 1.0
+        f[dof(self.layout.output_node, 5)] = pair.base_radius_gear / pair.base_radius_pinion
+        return f
+
     def unbalance_forcing(self) -> list[tuple[np.ndarray, Callable[[float], float]]]:
         """Rotating unbalance forces M·e·Ω² (paper eq. 12) at the wheel nodes."""
         p = self.params
@@ -921,7 +929,8 @@ class GearShaftModel:
         """The interface force callback f(y, ẏ, t) for :class:`CondensedNewmark`.
 
         Mesh contact points are located from rigid-body kinematics (pinion
-        angle = speed·t) once per time instant and reused across iterations
+        angle = speed·t + the ``drive`` dict's "phase") once per time instant and
+        reused across iterations
         and calls. ``shift`` (10 × 10) adds L·y to the force and L to its
         tangent (the modal form's linearised interface stiffness). The
         returned callable records the last total mesh force (N) in its
@@ -932,13 +941,16 @@ class GearShaftModel:
         speed = self.params.speed
         cache: dict = {"t": None, "points": None}
         last: dict = {}
+        # a drive's phase φ (rad): the pinion angle is speed·t + φ (cosim.physics.drive)
+        drive: dict = {"phase": 0.0}
         has_shift = shift is not None
         shift = np.zeros((N_INTERFACE, N_INTERFACE)) if shift is None else _floats(shift)
 
         def points_at(t: float):
             """The mesh contact points at time t (s), cached per instant."""
-            if cache["t"] != t:
-                cache["t"], cache["points"] = t, mesh.contact_points(speed * t)
+            key = (t, drive["phase"])
+            if cache["t"] != key:
+                cache["t"], cache["points"] = key, mesh.contact_points(speed * t + drive["phase"])
             return cache["points"]
 
         def force(y: np.ndarray, ydot: np.ndarray, t: float):
@@ -955,6 +967,7 @@ class GearShaftModel:
             return f, dfdy, dfdv
 
         force.last = last  # type: ignore[attr-defined]
+        force.drive = drive  # type: ignore[attr-defined]
         force.points_at = points_at  # type: ignore[attr-defined]
         force.shift = shift  # type: ignore[attr-defined]
         force.has_shift = has_shift  # type: ignore[attr-defined]
