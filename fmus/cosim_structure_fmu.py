@@ -101,6 +101,7 @@ from cosim.fmi.system import (  # noqa: E402
     static_bearing_inputs,
     system_parameters,
 )
+from cosim.physics.drive import sub_step_targets  # noqa: E402
 from cosim.physics.dynamics import BearingLinearisation, StructureStepper  # noqa: E402
 from cosim.physics.finite_bearing_table import add_table_folder, find_table  # noqa: E402
 from cosim.physics.structure import N_BEARINGS, SystemParameters  # noqa: E402
@@ -283,19 +284,9 @@ class GearShaftStructure(Fmi2Slave):
         return setter
 
     def _drive_targets(self, stepper, count: int) -> list[tuple]:
-        """(speed, torque) at the end of each of ``count`` sub-steps: linear from the
-        drive's state to the inputs; (None, None) while the inputs were never set."""
+        """(speed, torque) at the end of each of ``count`` sub-steps (cosim.physics.drive)."""
         speed, torque = self._drive_in["speed_in"], self._drive_in["torque_in"]
-        if speed is None and torque is None:
-            return [(None, None)] * count
-        ds = stepper.drive_state
-        w1 = ds.speed if speed is None else speed
-        t1 = ds.torque if torque is None else torque
-        return [
-            (ds.speed + (w1 - ds.speed) * k / count if k < count else w1,
-             ds.torque + (t1 - ds.torque) * k / count if k < count else t1)
-            for k in range(1, count + 1)
-        ]  # fmt: skip
+        return sub_step_targets(stepper.drive_state, speed, torque, count)
 
     def _global_getter(self, name):
         def getter():

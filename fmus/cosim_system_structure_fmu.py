@@ -22,6 +22,11 @@ The state can be saved, restored and serialised (fmi2Get/SetFMUstate).
 The scalar parameters (speed, torque, damping_ratio, steps_per_mesh_period,
 gravity) override the file's and are settable from an .ssv.
 
+Inputs ``speed_in`` (rad/s, the driving shaft) and ``torque_in`` (N m) drive the
+system as GearShaftStructure's do (docs/guide/run-ups.md): values at the end of
+the next doStep, linear over it; never set, the parameters speed and torque (the
+operating point the structure is built at). ``<name>_omega`` follow speed_in.
+
 The FMU bundles the ``cosim`` package in its resources and imports that copy.
 """
 
@@ -62,6 +67,7 @@ from cosim.fmi.system_file import (  # noqa: E402
     sub_steps,
     with_parameters,
 )
+from cosim.physics.drive import sub_step_targets  # noqa: E402
 from cosim.physics.finite_bearing_table import add_table_folder  # noqa: E402
 from cosim.physics.shaft import dof  # noqa: E402
 from cosim.physics.structure import affine_arrays  # noqa: E402
@@ -117,6 +123,7 @@ class SystemStructure(Fmi2Slave):
         self._bearings = None  # every bearing's linearisation, refilled in place
         self._listed = (None, [])
         self._block = None  # the output block's values (a buffer)
+        self._drive_in = {"speed_in": None, "torque_in": None}  # None: the parameter's value
         ports = Ports(self)
         for name, kind, unit, desc in SYSTEM_PARAMETERS:
             ports.parameter(
@@ -151,7 +158,17 @@ class SystemStructure(Fmi2Slave):
         for b in self._film:
             name = self._names[b]
             ports.output(f"{name}_omega", "rad/s", f"bearing {name}: its shaft's speed, for the "
-                         "bearing's omega", self._speed_getter(b))  # fmt: skip
+                         "bearing's omega", self._speed_getter(b),
+                         depends=("speed_in",))  # fmt: skip
+        for name, unit, parameter, desc in (
+            ("speed_in", "rad/s", "speed", "driving shaft speed at the end of the next doStep"),
+            ("torque_in", "N.m", "torque", "input torque at the end of the next doStep"),
+        ):
+            ports.input(
+                name, unit, f"{desc} (linear over the step; never set: the parameter "
+                f"{parameter}, the operating point the structure is built at)",
+                self._drive_getter(name, parameter), self._drive_setter(name),
+            )  # fmt: skip
         ports.initial_depends_on_inputs = False  # the start is the file's own static state
         ports.input_array(
             {f"{self._names[b]}_{f}": k * width + j for k, b in enumerate(self._film)
@@ -218,7 +235,27 @@ class SystemStructure(Fmi2Slave):
         return getter
 
     def _speed_getter(self, b):
-        return lambda: float(self._ensure_model().bearing_speed(b))
+        def getter():
+            model = self._ensure_model()
+            speed, own = self._drive_in["speed_in"], model.system.drive.speed
+            if speed is None or speed == own:
+                return float(model.bearing_speed(b))
+            return float(model.bearing_speed(b) * (speed / own))
+
+        return getter
+
+    def _drive_getter(self, name, parameter):
+        def getter():
+            value = self._drive_in[name]
+            return float(self._par[parameter] if value is None else value)
+
+        return getter
+
+    def _drive_setter(self, name):
+        def setter(value):
+            self._drive_in = {**self._drive_in, name: float(value)}
+
+        return setter
 
     # -- physics calls -----------------------------------------------------
 
@@ -304,8 +341,9 @@ class SystemStructure(Fmi2Slave):
         start = stepper.get_state()
         bearings = self._linearisation()
         try:
-            for _ in range(count):
-                stepper.step(bearings, dt=dt)
+            speed, torque = self._drive_in["speed_in"], self._drive_in["torque_in"]
+            for w, tau in sub_step_targets(stepper.drive_state, speed, torque, count):
+                stepper.step(bearings, dt=dt, speed=w, torque=tau)
         except (CosimError, np.linalg.LinAlgError) as err:
             stepper.set_state(start)
             self.log(f"{self.instance_name}: step at t = {current_time:.9g} s: {err}",
@@ -320,6 +358,7 @@ class SystemStructure(Fmi2Slave):
             "par": self._par,
             "u": self._u.copy(),
             "set": self._set.copy(),
+            "drive_in": self._drive_in,
             "stepper": None if self._stepper is None else self._stepper.get_state(),
         }
 
@@ -330,6 +369,7 @@ class SystemStructure(Fmi2Slave):
             self._ensure_model()
         self._u = state["u"].copy()
         self._set = state["set"].copy()
+        self._drive_in = state.get("drive_in", {"speed_in": None, "torque_in": None})
         if state["stepper"] is None:
             self._stepper = None
         else:

@@ -1,6 +1,7 @@
 """Speed and torque as inputs: run-ups and coast-downs in both engines (issue 22)."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ from cosim.physics.shaft import dof
 from cosim.physics.structure import GearShaftModel, SystemParameters
 
 CLEARANCE = 110e-6  # the smallest radial clearance of the paper's bearings
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples/double_reduction/double_reduction.toml"
 
 
 @pytest.fixture(scope="module")
@@ -189,3 +191,43 @@ def test_a_ramp_text_is_a_ramp_stretched_over_the_run():
     profile = speed_profile("300:900").over(2.0)
     assert profile.is_ramp and profile.start == 300.0 and profile.top == 900.0
     assert profile.speed_at(1.0) == 600.0 and profile.speed_at(3.0) == 900.0
+
+
+def test_a_system_files_run_up_is_the_paper_layouts_and_a_flat_one_is_todays(tmp_path):
+    """The paper's system file through the system model: the same run-up as the paper
+    layout (to 1e-9 C: two assemblies of one system), and a constant profile that
+    changes nothing at all."""
+    from cosim.systems import PAPER as path
+
+    ramp = SpeedProfile.ramp(600.0, 700.0)
+    monolithic.simulate_system(path, tmp_path / "s", periods=2, speed_profile=ramp)
+    monolithic.simulate(SystemParameters(), tmp_path / "p", periods=2, speed_profile=ramp)
+    monolithic.simulate_system(path, tmp_path / "plain", periods=2)
+    monolithic.simulate_system(
+        path, tmp_path / "flat", periods=2, speed_profile=SpeedProfile.ramp(700.0, 700.0)
+    )
+    s, p = (read_results(tmp_path / n / "results.csv") for n in ("s", "p"))
+    assert np.array_equal(s["drive_speed"], p["drive_speed"])
+    worst = max(np.max(np.abs(s[f"b{i}_{c}"] - p[f"b{i}_{c}"])) for i in range(1, 5) for c in "xy")
+    assert worst < 1e-9 * CLEARANCE
+    plain, flat = (read_results(tmp_path / n / "results.csv") for n in ("plain", "flat"))
+    assert all(np.array_equal(v, flat[k]) for k, v in plain.items())
+
+
+def test_a_double_reduction_run_up_through_its_fmus_is_the_monolithic_one(tmp_path):
+    """A system file's SSP: the master drives SystemStructure's speed_in and each film
+    bearing's omega from <name>_omega (three shafts, two meshes)."""
+    from cosim.system_cosim import simulate_system_ssp, system_ssp_path
+
+    example = EXAMPLE
+    ramp = SpeedProfile.ramp(1000.0, 1100.0)
+    mono = monolithic.simulate_system(example, tmp_path / "m", periods=4, speed_profile=ramp)
+    cos = simulate_system_ssp(system_ssp_path(example), tmp_path / "c", periods=4,
+                              speed_profile=ramp)  # fmt: skip
+    a, b = (read_results(tmp_path / n / "results.csv") for n in ("m", "c"))
+    assert np.array_equal(a["drive_speed"], b["drive_speed"]) and a["drive_speed"][-1] == 1100.0
+    names = [k for k in a if k.endswith(("_x", "_y")) and k[:-2] in mono["bearings"]]
+    assert len(names) == 2 * len(mono["bearings"])
+    worst = max(np.max(np.abs(a[k] - b[k])) for k in names)
+    assert worst < 1e-6 * CLEARANCE
+    assert all(cos["bearing_omega_driven"])

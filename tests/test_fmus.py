@@ -134,7 +134,11 @@ def test_model_structure_declares_the_true_dependencies(fmus):
 
     md = read_model_description(str(fmus["GearShaftStructure"]))
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
-    assert all(u.dependencies == [] for u in md.outputs)  # no direct feedthrough
+    # no direct feedthrough but the journals' shaft speeds, which follow the drive input
+    deps = {u.variable.name: [d.name for d in u.dependencies] for u in md.outputs}
+    assert {n: d for n, d in deps.items() if d} == {
+        f"b{b}_omega": ["speed_in"] for b in range(1, 5)
+    }
     names = {v.name for v in md.modelVariables}
     for b in range(1, 5):
         for port in ("Fx", "Kxy", "Cyx", "x_eval", "vy_eval", "x", "vy"):
@@ -985,6 +989,7 @@ PORT_UNITS = {
     "Cxx": "N.s/m", "Cxy": "N.s/m", "Cyx": "N.s/m", "Cyy": "N.s/m",
     "omega": "rad/s", "attitude_angle": "rad", "eps": "1", "p_max": "Pa",
     "loaded_elements": "1", "q_max": "N", "delta_max": "m", "cage_angle": "rad",
+    "speed_in": "rad/s", "torque_in": "N.m",
 }  # fmt: skip
 
 

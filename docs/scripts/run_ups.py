@@ -86,6 +86,32 @@ def per_window(run: dict, h: float, static_max: float, periods: int = 4, z1: int
     return out
 
 
+def sliding_revolution(run: dict, h: float, static_max: float, every: int = 16) -> dict:
+    """The largest mesh force / quasi-static max (R) and the largest bearing-1 force |F1|
+    over the pinion revolution centred on every ``every``-th step, with the speed there:
+    the envelope the waterfall of a run-up shows."""
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    w, mesh, f1 = run["w"], run["mesh"], run["force"][:, 0]
+    n = max(1, round(2 * math.pi / (float(np.min(w)) * h)))  # the longest revolution
+    out = {"w": [], "R": [], "F1max": []}
+    rmax = sliding_window_view(mesh, n).max(axis=1)
+    fmax = sliding_window_view(f1, n).max(axis=1)
+    for k in range(0, len(rmax), every):
+        out["w"].append(float(w[k + n // 2]))
+        out["R"].append(float(rmax[k] / static_max))
+        out["F1max"].append(float(fmax[k]))
+    return out
+
+
+def speed_reaching(env: dict, key: str, level: float) -> float | None:
+    """The first speed at which the envelope ``key`` reaches ``level`` (rad/s)."""
+    for w, v in zip(env["w"], env[key], strict=True):
+        if v >= level:
+            return w
+    return None
+
+
 def held_point(w1: float, w2: float, periods: int = 512) -> dict:
     """Set up at w1, ramped to w2 over the first eighth, against set up at w2; the
     figures over the last gear revolution (the gear's 1x unbalance phase then drops
@@ -147,9 +173,11 @@ def ramps(start=800.0, stop=1200.0, targets=(800, 900, 1000, 1100, 1200), rates=
                 centre = len(run["t"]) - 1 - max(1, round(2 * math.pi / (w * h))) // 2
             figures[w] = revolution_figures(run, centre, w, h, static_max)
         out["ramps"][rate] = {"duration_s": duration, "steps": steps, "at": figures,
-                              "trace": {k: run[k][::8].tolist() for k in ("w", "mesh")},
-                              "force1": run["force"][::8, 0].tolist(),
-                              "windows": per_window(run, h, static_max)}  # fmt: skip
+                              "envelope": sliding_revolution(run, h, static_max)}  # fmt: skip
+        env = out["ramps"][rate]["envelope"]
+        out["ramps"][rate]["F1max_reaches_10kN_at"] = speed_reaching(env, "F1max", 1.0e4)
+        peak = int(np.argmax(env["R"]))
+        out["ramps"][rate]["R_peak"] = [env["w"][peak], env["R"][peak]]
     out["static_mesh_force_max"] = static_max
     return out
 
@@ -173,21 +201,17 @@ def plot(data: dict, path: Path) -> None:
     fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     for rate, r in ramp["ramps"].items():
         label = f"run-up at {float(rate):g} rad/s²"
-        axes[0].plot(r["windows"]["w"], r["windows"]["R"], lw=0.7, label=label)
-        axes[1].plot(r["trace"]["w"], r["force1"], lw=0.3, label=label)
+        env = r["envelope"]
+        axes[0].plot(env["w"], env["R"], lw=0.8, label=label)
+        axes[1].plot(env["w"], env["F1max"], lw=0.8, label=label)
     keys = sorted(ramp["steady"], key=float)
-    ws = np.array([float(k) for k in keys])
-    lo = np.array([ramp["steady"][k]["R_windows"][0] for k in keys])
-    hi = np.array([ramp["steady"][k]["R_windows"][1] for k in keys])
-    axes[0].errorbar(ws, (lo + hi) / 2, yerr=(hi - lo) / 2, fmt="none", ecolor="k", capsize=4,
-                     lw=1.5, label="steady runs (range over their last revolution)")  # fmt: skip
-    flo = np.array([ramp["steady"][k]["force_range"][0][0] for k in keys])
-    fhi = np.array([ramp["steady"][k]["force_range"][1][0] for k in keys])
-    axes[1].errorbar(ws, (flo + fhi) / 2, yerr=(fhi - flo) / 2, fmt="none", ecolor="k",
-                     capsize=4, lw=1.5, label="steady runs (min..max)")  # fmt: skip
-    axes[0].set_ylabel("R of each 4 mesh periods")
-    axes[1].set_ylabel("bearing 1 |F| (N)")
-    axes[1].set_xlabel("pinion speed (rad/s)")
+    ws = [float(k) for k in keys]
+    axes[0].plot(ws, [ramp["steady"][k]["R"] for k in keys], "ko", label="steady runs")
+    axes[1].plot(ws, [ramp["steady"][k]["force_range"][1][0] for k in keys], "ko",
+                 label="steady runs")  # fmt: skip
+    axes[0].set_ylabel("R over a pinion revolution")
+    axes[1].set_ylabel("largest |F| in bearing 1\nover a pinion revolution (N)")
+    axes[1].set_xlabel("pinion speed at the revolution's centre (rad/s)")
     for ax in axes:
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)

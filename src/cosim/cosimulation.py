@@ -630,7 +630,8 @@ def _run(
         h, steps = run_steps(profile, z1, steps_per_period, periods)
         profile = profile.over(steps * h)
         revolution = revolution_steps(profile.speed_at(steps * h), h)
-        drive = _DriveLink(run)
+        omegas = [f"b{b}_omega" for b in range(1, len(run.bearings) + 1)]
+        drive = _DriveLink(run.structure, omegas, run.bearings)
     _check_experiment(spec, h, speed_overridden)
     # Each bearing's Jacobian source, from what its FMU offers (decided at the
     # structure's own static journal positions, at rest)
@@ -733,29 +734,34 @@ def _run(
 
 
 class _DriveLink:
-    """The master's side of a speed profile: the structure's ``speed_in`` and, per
-    bearing, the omega input the structure's b{b}_omega feeds (set by the master
-    before each step, the bearings then turn at the step's end speed)."""
+    """The master's side of a speed profile: the structure's ``speed_in`` and each
+    bearing's omega input, fed from the structure's omega outputs (set by the master
+    before each step: the bearings then turn at the step's end speed).
 
-    def __init__(self, run: CoSimRun) -> None:
-        self.structure = run.structure
-        if "speed_in" not in self.structure.variables:
+    Args:
+        structure: the structure FMU instance. omega_outputs: per bearing instance, the
+            structure output that gives its shaft speed. bearings: the bearing instances.
+        inputs: per bearing, its speed input's name (None: ``omega``).
+    """
+
+    def __init__(self, structure, omega_outputs, bearings, inputs=None) -> None:
+        self.structure = structure
+        if "speed_in" not in structure.variables:
             raise InputError(
-                f"structure FMU {self.structure.path.name} has no input speed_in: rebuild it "
+                f"structure FMU {structure.path.name} has no input speed_in: rebuild it "
                 "(cosim build) for --speed-profile"
             )
-        self.speed_ref = self.structure.refs(["speed_in"])
-        self.omega_refs = self.structure.refs(
-            [f"b{b}_omega" for b in range(1, len(run.bearings) + 1)]
-        )
+        self.speed_ref = structure.refs(["speed_in"])
+        self.omega_refs = structure.refs(list(omega_outputs))
         self.targets = []
         self.driven = []
-        for inst in run.bearings:
-            var = inst.variables.get("omega")
+        for inst, name in zip(bearings, inputs or [None] * len(bearings), strict=True):
+            name = name or "omega"
+            var = inst.variables.get(name)
             # a linear bearing keeps its coefficients of the operating point (as the
             # monolithic engine's does): re-linearising at each omega is another model
             if var is not None and var.causality == "input" and bearing_kind(inst) != "linear":
-                self.targets.append((inst, inst.refs(["omega"])))
+                self.targets.append((inst, inst.refs([name])))
                 self.driven.append(True)
             else:  # its speed is its own (a parameter, or none at all)
                 self.targets.append(None)

@@ -160,6 +160,21 @@ def system_run_layout(model, system, periods: int) -> tuple[int, int, np.ndarray
     return periods * spp, revolution, clearances
 
 
+def system_profile_layout(model, steps: int, revolution: int, profile):
+    """(h s, steps, steps per revolution, the profile over the run) of a system file's run
+    on a speed profile set up at its start speed: the step is the model's at the top
+    speed (the mesh periods scale with the speed), a ramp keeps ``steps``, a file's
+    profile runs until its last time; the revolution is the fastest mesh's pinion's at
+    the end speed."""
+    h0, start = model.time_step, profile.start
+    h = h0 * start / profile.top
+    if not profile.is_ramp:
+        steps = max(1, int(np.ceil(profile.end_time / h - 1e-9)))
+    profile = profile.over(steps * h)
+    revolution = max(1, round(revolution * h0 / h * start / profile.speed_at(steps * h)))
+    return h, steps, revolution, profile
+
+
 def _control_figures(control: StepControl) -> dict:
     """The step control's counters for summary.json."""
     return {
@@ -188,6 +203,7 @@ def simulate_system(
     bearing: str = "nonlinear",
     periods: int = 256,
     overrides: dict | None = None,
+    speed_profile=None,
 ) -> dict:
     """The monolithic run of a system file (issue 19): results.csv columns per bearing
     and mesh name, summary.json with the figures keyed by name.
@@ -199,6 +215,8 @@ def simulate_system(
             bearing's theory set to the finite-length one).
         periods: periods of the fastest mesh.
         overrides: speed (rad/s), torque (N m) of the drive.
+        speed_profile: a :class:`~cosim.physics.drive.SpeedProfile` of the driving
+            shaft (as :func:`simulate`'s; the speed override must then be absent).
     """
     from dataclasses import replace
 
@@ -217,6 +235,11 @@ def simulate_system(
             "(cosim model gives its modes)"
         )
     overrides = {k: v for k, v in (overrides or {}).items() if v is not None}
+    if speed_profile is not None:
+        if "speed" in overrides:
+            raise InputError("--speed and --speed-profile: give one (the profile's speed at "
+                             "t = 0 is the run's operating point)")  # fmt: skip
+        overrides["speed"] = speed_profile.start
     if overrides:
         for key, value in overrides.items():
             if not (value > 0):
@@ -226,15 +249,23 @@ def simulate_system(
     bearings = model.linear_bearings if bearing == "linear" else model.nonlinear_bearings
     stepper = SystemStepper(model)
     steps, revolution, clearances = system_run_layout(model, system, periods)
+    h = model.time_step
+    if speed_profile is not None:
+        h, steps, revolution, speed_profile = system_profile_layout(
+            model, steps, revolution, speed_profile
+        )
     recorder = RunRecorder(
         out_dir, steps, revolution, clearances, model.quasi_static_mesh_force_max(),
         bearing_names=model.bearing_names, mesh_names=model.mesh_names,
         mount_names=model.mount_names,
         mount_ground=[(*m.stiffness, *m.damping) for m in system.mounts],
+        drive=speed_profile is not None,
     )  # fmt: skip
     extra = {
         "engine": "monolithic", "bearing": bearing, "system": str(system.path or system.name),
         "system_name": system.name, "periods": periods,
         "film_model": "finite" if bearing == "finite" else "as in the file",
     }  # fmt: skip
-    return _march(stepper, bearings, steps, model.time_step, recorder, extra)
+    if speed_profile is not None:
+        extra.update(profile_summary(speed_profile, h, steps))
+    return _march(stepper, bearings, steps, h, recorder, extra, speed_profile)

@@ -155,6 +155,7 @@ def simulate_system_ssp(
     torque: float | None = None,
     tolerance: float = 1e-9,
     coupling_options: dict | None = None,
+    speed_profile=None,
 ) -> dict:
     """Co-simulate a system file's SSP; writes results.csv and summary.json.
 
@@ -162,6 +163,8 @@ def simulate_system_ssp(
         ssp: the archive of ``cosim build --system``. periods: of the fastest mesh.
         speed, torque: overrides of the drive (rad/s, N m).
         coupling, tolerance, coupling_options: as :func:`cosim.cosimulation.simulate`.
+        speed_profile: the driving shaft's :class:`~cosim.physics.drive.SpeedProfile`
+            (``speed`` then None), as :func:`cosim.cosimulation.simulate`'s.
     """
     from cosim.io.ssp import load_system as load_ssp
     from cosim.physics.system.model import SystemModel
@@ -169,6 +172,11 @@ def simulate_system_ssp(
     if periods < 1:
         raise InputError(f"periods = {periods} must be >= 1 mesh period")
     algo = make_coupling(coupling, **(coupling_options or {}))
+    if speed_profile is not None:
+        if speed is not None:
+            raise InputError("--speed and --speed-profile: give one (the profile's speed at "
+                             "t = 0 is the run's operating point)")  # fmt: skip
+        speed = speed_profile.start
     spec = load_ssp(ssp)
     structure_name = _structure_component(spec)
     _, system = system_of(spec, structure_name)
@@ -201,13 +209,15 @@ def simulate_system_ssp(
             params = {k: v for k, v in params.items() if k in variables}
             instances.append(FMUInstance(spec.components[comp].fmu, comp, params))
         return _run(model, system, spec, sinst, instances[1:], roles, algo, out_dir, periods,
-                    tolerance)  # fmt: skip
+                    tolerance, speed_profile)  # fmt: skip
     finally:
         for inst in instances:
             inst.close()
 
 
-def _run(model, system, spec, sinst, binst, roles, algo, out_dir, periods, tolerance) -> dict:
+def _run(
+    model, system, spec, sinst, binst, roles, algo, out_dir, periods, tolerance, profile=None
+) -> dict:
     structure = SystemFMUStructure(sinst, system)
     film = structure.film
     clearances = np.array([system.bearings[b].clearance for b in film])
@@ -223,15 +233,24 @@ def _run(model, system, spec, sinst, binst, roles, algo, out_dir, periods, toler
         bearings.append(comp)
         jacobians.append(note + comp.source)
     steps, revolution, all_c = system_run_layout(model, system, periods)
+    drive = None
+    if profile is not None:  # a run-up: the master drives speed_in and the bearings' omega
+        from cosim.cosimulation import _DriveLink
+        from cosim.monolithic import system_profile_layout
+
+        h, steps, revolution, profile = system_profile_layout(model, steps, revolution, profile)
+        omegas = [f"{system.bearings[b].name}_omega" for b in film]
+        drive = _DriveLink(sinst, omegas, binst, [omega for _, _, omega in roles])
     recorder = RunRecorder(
         out_dir, steps, revolution, all_c, model.quasi_static_mesh_force_max(),
         bearing_names=model.bearing_names, mesh_names=model.mesh_names,
+        drive=profile is not None,
     )  # fmt: skip
     springs = [i for i, b in enumerate(system.bearings) if b.model == "spring"]
     k_spring = np.array([system.bearings[i].stiffness for i in springs], float).reshape(-1, 2, 2)
     c_spring = np.array([system.bearings[i].damping for i in springs], float).reshape(-1, 2, 2)
 
-    def record(t, film_forces, iterations) -> None:
+    def record(t, film_forces, iterations, speed=None) -> None:
         motion = structure.all_motion()
         forces = np.zeros((structure.n_bearings, 2))
         forces[film] = film_forces
@@ -241,7 +260,8 @@ def _run(model, system, spec, sinst, binst, roles, algo, out_dir, periods, toler
                 "bij,bj->bi", c_spring, v
             )
         mesh_force, te = structure.monitors()
-        recorder.record(t, motion[:, :2], motion[:, 2:], forces, mesh_force, te, iterations)
+        recorder.record(t, motion[:, :2], motion[:, 2:], forces, mesh_force, te, iterations,
+                        drive_speed=speed)  # fmt: skip
 
     kinds = sorted({system.bearings[b].model for b in film})
     extra = {
@@ -256,7 +276,12 @@ def _run(model, system, spec, sinst, binst, roles, algo, out_dir, periods, toler
     extra["initial_force_mismatch"] = float(
         np.max(np.linalg.norm(forces - f_in, axis=1) / np.linalg.norm(f_in, axis=1))
     )
-    record(0.0, forces, 0)
+    record(0.0, forces, 0, None if profile is None else profile.start)
+    if profile is not None:
+        from cosim.monolithic import profile_summary
+
+        extra.update(profile_summary(profile, h, steps))
+        extra["bearing_omega_driven"] = drive.driven
     # One mesh: the motion repeats with the mesh period, the periodic predictor's
     # guess. Several: it does not (stage periods are incommensurate); the default
     # extrapolation takes fewer iterations (the example: 2.68 instead of 3.06 a step).
@@ -268,9 +293,13 @@ def _run(model, system, spec, sinst, binst, roles, algo, out_dir, periods, toler
     t = 0.0
     try:
         for k in range(steps):
+            speed = None
+            if drive is not None:  # the speed the step ends at (the structure is implicit)
+                speed = profile.speed_at((k + 1) * h)
+                drive.set_speed(speed)
             master.step(t, h)
             t = (k + 1) * h
-            record(t, master.last_forces, master.last_iterations)
+            record(t, master.last_forces, master.last_iterations, speed)
     except CosimError as err:
         reason = f"step {recorder.steps_done + 1}, t = {t:.6g} s: {err}"
         extra.update(master.stats.as_dict())

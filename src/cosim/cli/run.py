@@ -98,12 +98,6 @@ def check_arguments(args: argparse.Namespace) -> None:
                 "--speed and --speed-profile: give one (the profile's speed at t = 0 is the "
                 "run's operating point)"
             )
-        system = str(args.system or "")
-        if system.endswith(".toml") or _is_system_ssp(args.system):
-            raise InputError(
-                f"--speed-profile: {args.system}: run-ups run the paper's layout (its SSP "
-                "systems, or none) so far, not a system file's"
-            )
         args.profile = speed_profile(args.speed_profile)
         top = args.profile.top
         if args.unbalance is not None:
@@ -189,7 +183,7 @@ def _simulate(args: argparse.Namespace):
             )
         summary = simulate_system_ssp(
             args.system, args.out, coupling=args.coupling, periods=args.periods,
-            tolerance=args.tolerance, **overrides,
+            tolerance=args.tolerance, speed_profile=args.profile, **overrides,
         )  # fmt: skip
         return summary, None
     if args.engine == "cosim":
@@ -265,9 +259,10 @@ def _simulate_file(args: argparse.Namespace, overrides: dict) -> dict:
             )
         return simulate_system_ssp(
             system_ssp_path(args.system), args.out, coupling=args.coupling,
-            periods=args.periods, tolerance=args.tolerance, **overrides,
+            periods=args.periods, tolerance=args.tolerance,
+            speed_profile=getattr(args, "profile", None), **overrides,
         )  # fmt: skip
     return monolithic.simulate_system(
         args.system, args.out, bearing=args.bearing or "nonlinear", periods=args.periods,
-        overrides=overrides,
+        overrides=overrides, speed_profile=getattr(args, "profile", None),
     )  # fmt: skip

@@ -104,18 +104,51 @@ class Drive:
     def unbalance_weights(self, t: float, state: DriveState) -> list[float]:
         """Weights of the unbalance vectors (pinion x, y, gear x, y), whose amplitude
         is m·e·ω_s0²: (ω_s/ω_s0)² (cos θ_s, sin θ_s) + α_s/ω_s0² (sin θ_s, −cos θ_s)."""
-        out = []
-        w_p, w_g = self.shaft_speeds(state.speed)
-        for w0, w, alpha, theta in (
-            (self.speed0, w_p, state.acceleration, self.speed0 * t + state.phase),
-            (self.gear_speed0, w_g, state.acceleration * self.ratio,
-             self.gear_speed0 * t + self.ratio * state.phase),
-        ):  # fmt: skip
-            c, s = math.cos(theta), math.sin(theta)
-            scale = 1.0 if w == w0 else (w / w0) ** 2
-            a = alpha / w0**2
-            out += [scale * c + a * s, scale * s - a * c]
-        return out
+        return shaft_unbalance_weights(
+            t, state, self.speed0, [(self.speed0, 0.0), (self.gear_speed0, 0.0)]
+        )
+
+
+def shaft_unbalance_weights(t: float, state: DriveState, speed0: float, shafts) -> list[float]:
+    """Weights (x, y per entry) of unbalance vectors of amplitude m·e·ω_s0² on shafts
+    turning at ω_s0 (rad/s, signed; a constant ratio ω_s0/ω0 to the driving shaft) with
+    the unbalance at angle ``phase`` (rad) at t = 0, for the drive state at time t (s):
+    θ_s = ω_s0·t + phase + (ω_s0/ω0)·φ, ω_s/ω_s0 = ω/ω0, α_s/ω_s0² = α/(ω0·ω_s0).
+
+    Args: shafts: (ω_s0, phase) per unbalance. At the operating point the weights
+    are cos(ω_s0·t + phase), sin(ω_s0·t + phase) to the bit."""
+    out = []
+    scale = 1.0 if state.speed == speed0 else (state.speed / speed0) ** 2
+    for w0, phase in shafts:
+        theta = w0 * t + phase + (w0 / speed0) * state.phase
+        c, s = math.cos(theta), math.sin(theta)
+        a = state.acceleration / (speed0 * w0)
+        out += [scale * c + a * s, scale * s - a * c]
+    return out
+
+
+def sub_step_targets(
+    state: DriveState, speed: float | None, torque: float | None, count: int
+) -> list[tuple[float | None, float | None]]:
+    """(speed rad/s, torque N·m) at the end of each of ``count`` equal sub-steps of a
+    communication step whose end values are ``speed``, ``torque`` (an FMU's inputs;
+    None: never set): linear from the drive's state; (None, None) when neither is set.
+
+    Raises:
+        InputError: a non-finite input.
+    """
+    if speed is None and torque is None:
+        return [(None, None)] * count
+    for name, value in (("speed_in", speed), ("torque_in", torque)):
+        if value is not None and not math.isfinite(value):
+            raise InputError(f"input {name} = {value!r}: it must be a finite number")
+    w1 = state.speed if speed is None else speed
+    t1 = state.torque if torque is None else torque
+    return [
+        (state.speed + (w1 - state.speed) * k / count if k < count else w1,
+         state.torque + (t1 - state.torque) * k / count if k < count else t1)
+        for k in range(1, count + 1)
+    ]  # fmt: skip
 
 
 def unbalance_force(mass_eccentricity: float, angle: float, speed: float, accel: float):
@@ -138,6 +171,16 @@ def bearings_at_speeds(bearings, speeds):
 
     if isinstance(bearings, FilmBearings):
         return FilmBearings(bearings.bearings, speeds)
+    from cosim.physics.system.model import MixedBearings
+
+    if isinstance(bearings, MixedBearings):
+        new = copy.copy(bearings)
+        new.groups = [
+            (idx, bearings_at_speeds(model, np.asarray(speeds, float)[idx]))
+            for idx, model in bearings.groups
+        ]
+        new.__dict__.pop("_kernel", None)
+        return new
     if isinstance(bearings, FiniteFilmBearings):
         new = copy.copy(bearings)
         new.speeds = tuple(float(w) for w in speeds)

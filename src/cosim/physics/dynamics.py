@@ -321,6 +321,7 @@ class StructureStepper:
             weights = np.array(
                 [1.0, *self.drive.unbalance_weights(t, drive), drive.torque - self.drive.torque0]
             )
+            weights.flags.writeable = False  # (as forcing_weights': one compiled signature)
             bearings = self._bearings_at(bearings, drive.speed)
         self._force.drive["phase"] = drive.phase
         self._bearings = bearings

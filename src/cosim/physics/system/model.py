@@ -445,6 +445,20 @@ class SystemModel:
         f[dof(self.load_node, 5)] += self.load_torque_signed
         return f
 
+    def torque_forcing(self) -> np.ndarray:
+        """The change of :meth:`static_forcing` per N m of input torque (a drive's
+        torque input: the input torque and its balancing load torque)."""
+        f = np.zeros(self.n_dof)
+        f[dof(self.drive_node, 5)] = 1.0
+        f[dof(self.load_node, 5)] += self.load_torque_signed / self.system.drive.torque
+        return f
+
+    def unbalance_shafts(self) -> list[tuple[float, float]]:
+        """(shaft speed rad/s, unbalance phase rad) of each term pair of
+        :meth:`unbalance_forcing`, in its order (for a drive's weights)."""
+        return [(self.shaft_speed[w.shaft], w.unbalance_phase)
+                for w in self.system.wheels if w.unbalance != 0.0]  # fmt: skip
+
     def unbalance_forcing(self) -> list[tuple[np.ndarray, Callable[[float], float]]]:
         """m·e·Ω² rotating at each shaft's speed, at each wheel with an unbalance."""
         terms = []
@@ -656,8 +670,10 @@ class SystemModel:
         """The interface force callback f(y, ẏ, t) (see GearShaftModel.interface_forces);
         ``force.last["mesh_force"]`` holds the total normal force of each mesh (N)."""
         speeds = [p.speed for p in self.placements]
+        speed0 = self.system.drive.speed
         cache: dict = {"t": None, "points": None}
         last: dict = {}
+        drive: dict = {"phase": 0.0}  # a drive's phase φ (rad), cosim.physics.drive
         has_shift = shift is not None
         n = self.map.size
         shift = np.zeros((n, n)) if shift is None else np.ascontiguousarray(shift, float)
@@ -666,10 +682,13 @@ class SystemModel:
         rows = self.map.bearing_block
 
         def points_at(t):
-            if cache["t"] != t:
-                cache["t"] = t
+            key = (t, drive["phase"])
+            if cache["t"] != key:
+                cache["t"] = key
+                phase = drive["phase"]
                 cache["points"] = [
-                    m.contact_points(w * t) for m, w in zip(meshes, speeds, strict=True)
+                    m.contact_points(w * t + (w / speed0) * phase)
+                    for m, w in zip(meshes, speeds, strict=True)
                 ]
             return cache["points"]
 
@@ -688,6 +707,7 @@ class SystemModel:
             return f, dfdy, dfdv
 
         force.last = last  # type: ignore[attr-defined]
+        force.drive = drive  # type: ignore[attr-defined]
         force.points_at = points_at  # type: ignore[attr-defined]
         force.shift = shift  # type: ignore[attr-defined]
         force.has_shift = has_shift  # type: ignore[attr-defined]
@@ -873,6 +893,8 @@ class SystemOutputs:
     #: each mount's pedestal displacement (m) and velocity (m/s), (mounts, 2)
     mount_position: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     mount_velocity: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    #: the driving shaft's speed (rad/s)
+    drive_speed: float = math.nan
 
 
 class SystemStepper:
@@ -886,6 +908,15 @@ class SystemStepper:
         self.dt = model.time_step
         self.modal = model.modal_form()
         self._forcing = [(model.static_forcing(), lambda t: 1.0), *model.unbalance_forcing()]
+        # a drive's torque change (N m) from the operating point's (cosim.physics.drive)
+        self._forcing.append((model.torque_forcing(), lambda t: 0.0))
+        from cosim.physics.drive import Drive
+
+        d = model.system.drive
+        self.drive = Drive(d.speed, d.torque, 1.0, d.speed)  # (its ratio is unused here)
+        self.drive_state = self.drive.initial()
+        self._unbalance_shafts = model.unbalance_shafts()
+        self._at_speed: tuple = (None, None, None)
         self._integrators = {}
         k_modal = self.modal.stiffness
         full = np.ndim(self.modal.damping) == 2  # mount dashpots couple the modes
@@ -919,6 +950,8 @@ class SystemStepper:
     def start(self, bearings) -> SystemOutputs:
         m = self.model
         self._bearings = bearings
+        self.drive_state = self.drive.initial()
+        self._force.drive["phase"] = 0.0
         x0 = m.static.x
         eta0 = self.modal.to_modal(m.mass, x0)
         integ = self.integrator(self.dt)
@@ -929,22 +962,55 @@ class SystemStepper:
         self.outputs = self._outputs(y, np.zeros_like(y), f, self._plain.last["mesh_force"], 0)
         return self.outputs
 
-    def step(self, bearings, dt: float | None = None) -> SystemOutputs:
+    def step(
+        self,
+        bearings,
+        dt: float | None = None,
+        speed: float | None = None,
+        torque: float | None = None,
+    ) -> SystemOutputs:
+        """Advance one step of dt (s); ``speed`` (rad/s) and ``torque`` (N m): the driving
+        shaft's speed and the input torque at the end of the step (default: as they are;
+        see :meth:`cosim.physics.dynamics.StructureStepper.step`)."""
+        from cosim.physics.drive import bearings_at_speeds, shaft_unbalance_weights
+
         dt = self.dt if dt is None else dt
-        self._bearings = bearings
         integrator = self.integrator(dt)
+        ds = self.drive_state
+        drive = self.drive.advance(
+            ds, dt, ds.speed if speed is None else float(speed),
+            ds.torque if torque is None else float(torque),
+        )  # fmt: skip
+        weights = None
+        if not self.drive.nominal(drive):
+            t = self.state.time + dt
+            w0 = self.drive.speed0
+            weights = np.array([
+                1.0, *shaft_unbalance_weights(t, drive, w0, self._unbalance_shafts),
+                drive.torque - self.drive.torque0,
+            ])  # fmt: skip
+            weights.flags.writeable = False  # (as forcing_weights': one compiled signature)
+            if self._at_speed[0] is not bearings or self._at_speed[1] != drive.speed:
+                scale = drive.speed / w0
+                speeds = [self.model.bearing_speed(i) * scale
+                          for i in range(len(self.model.bearing_names))]  # fmt: skip
+                self._at_speed = (bearings, drive.speed, bearings_at_speeds(bearings, speeds))
+            bearings = self._at_speed[2]
+        self._force.drive["phase"] = drive.phase
+        self._bearings = bearings
         form = getattr(bearings, "kernel_form", None) if self.use_kernel else None
         arrays = form() if form is not None else None
         if arrays is not None and integrator.diagonal:
-            self.state, rep = self._kernel_step(integrator, bearings, arrays)
+            self.state, rep = self._kernel_step(integrator, bearings, arrays, weights)
         else:
-            self.state, rep = integrator.step(self.state, self._force)
+            self.state, rep = integrator.step(self.state, self._force, weights=weights)
+        self.drive_state = drive
         f = rep.f - self.modal.interface_stiffness @ rep.y
         self.outputs = self._outputs(rep.y, rep.ydot, f, self._force.last["mesh_force"],
                                      rep.iterations)  # fmt: skip
         return self.outputs
 
-    def _kernel_step(self, integrator, bearings, arrays):
+    def _kernel_step(self, integrator, bearings, arrays, weights=None):
         """integrator.step(state, self._force) as one compiled kernel (same numbers)."""
         from cosim.physics.newmark import NewmarkState, StepReport, _vector
         from cosim.physics.system.kernel import (
@@ -961,8 +1027,8 @@ class SystemStepper:
         force = self._force
         r = _system_step(
             _vector(state.x), _vector(state.v), _vector(state.a), t, coef, s_mass, s_damp,
-            forcing, integrator.forcing_weights(t), u, gain, flex, tol, max_it,
-            *mesh, force.shift, force.has_shift, *arrays,
+            forcing, integrator.forcing_weights(t) if weights is None else weights, u, gain,
+            flex, tol, max_it, *mesh, force.shift, force.has_shift, *arrays,
         )  # fmt: skip
         status, b, iterations, size, mesh_force, y, ydot, f, x_new, v_new, a_new, y_new = r
         force.last["mesh_force"] = mesh_force
@@ -1015,14 +1081,15 @@ class SystemStepper:
             iterations=iterations,
             mount_position=mx,
             mount_velocity=mv,
+            drive_speed=self.drive_state.speed,
         )
 
     def get_state(self):
-        return self.state.copy(), self.outputs
+        return self.state.copy(), self.outputs, self.drive_state
 
     def set_state(self, saved) -> None:
-        state, outputs = saved
-        self.state, self.outputs = state.copy(), outputs
+        state, outputs, drive = saved
+        self.state, self.outputs, self.drive_state = state.copy(), outputs, drive
 
 
 def from_file(path, film: str | None = None) -> SystemModel:
