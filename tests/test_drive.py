@@ -231,3 +231,34 @@ def test_a_double_reduction_run_up_through_its_fmus_is_the_monolithic_one(tmp_pa
     worst = max(np.max(np.abs(a[k] - b[k])) for k in names)
     assert worst < 1e-6 * CLEARANCE
     assert all(cos["bearing_omega_driven"])
+
+
+def test_a_slow_run_up_carries_the_journals_to_the_new_static_state_and_a_fast_one_lags():
+    """No unbalance, 700 → 900 rad/s: at the end of the ramp the gear-shaft journals'
+    mean eccentricity (over the last mesh period) against the static equilibrium at
+    900 rad/s (a model set up there). Over 50 ms (4000 rad/s²) 9 % of the static
+    change is left behind; over 1 ms the journals have not moved yet (94 %), the
+    squeeze film and the 74 kg gear cannot follow (docs/guide/run-ups.md)."""
+    p = SystemParameters(unbalance=0.0)
+    model = GearShaftModel(p)
+    clearance = np.array([b.clearance for b in p.bearings])
+
+    def eps(m):
+        return np.array([math.hypot(s.x0, s.y0) for s in m.static.bearing_static]) / clearance
+
+    start, end = eps(model), eps(GearShaftModel(p.with_(speed=900.0)))
+    h = 2 * math.pi / (900 * 26) / 32
+    behind = {}
+    for duration in (0.05, 0.001):
+        stepper = StructureStepper(model)
+        bearings = model.nonlinear_bearings
+        stepper.start(bearings)
+        steps = math.ceil(duration / h)
+        last = []
+        for k in range(1, steps + 1):
+            out = stepper.step(bearings, h, speed=700.0 + 200.0 * min(k * h / duration, 1.0))
+            if k > steps - 32:
+                last.append(np.hypot(*out.position.T) / clearance)
+        behind[duration] = (end[2] - np.mean(last, axis=0)[2]) / (end[2] - start[2])
+    assert behind[0.05] < 0.2
+    assert behind[0.001] > 0.8
