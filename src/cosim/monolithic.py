@@ -30,6 +30,7 @@ def simulate(
     out_dir: Path,
     bearing: str = "nonlinear",
     periods: int = 256,
+    speed_profile=None,
 ) -> dict:
     """Run the monolithic solver; writes results.csv and summary.json in out_dir.
 
@@ -43,6 +44,11 @@ def simulate(
             Reynolds-equation bearing's table; the static state and the
             operating geometry then use it too).
         periods: number of mesh periods to simulate.
+        speed_profile: a :class:`~cosim.physics.drive.SpeedProfile` (run-up,
+            coast-down): the system is built at its speed at t = 0, steps by one
+            mesh period at its top speed / steps_per_mesh_period, and the driving
+            shaft follows it (a file's profile sets the run's length, a ramp's
+            ``periods`` of its top speed); results.csv gets ``drive_speed``.
 
     Returns:
         The summary dict (also in summary.json). A failure during the run is
@@ -55,36 +61,74 @@ def simulate(
         raise InputError(f"periods = {periods} must be >= 1 mesh period")
     if bearing == "finite":
         params = params.with_(film_model="finite")
+    steps = periods * params.steps_per_mesh_period
+    h = params.time_step
+    if speed_profile is not None:
+        params = params.with_(speed=speed_profile.start)
+        h, steps = profile_steps(params, speed_profile, periods)
+        speed_profile = speed_profile.over(steps * h)
     model = GearShaftModel(params)
     bearings = model.linear_bearings if bearing == "linear" else model.nonlinear_bearings
     if bearing == "nonlinear" and params.film_model == "finite":
         bearing = "finite"  # name the model that ran
     stepper = StructureStepper(model)
-    steps = periods * params.steps_per_mesh_period
     recorder = RunRecorder(
         out_dir,
         steps,
-        params.steps_per_mesh_period * params.gear.teeth_pinion,
+        revolution_steps(speed_profile.speed_at(steps * h), h) if speed_profile is not None
+        else params.steps_per_mesh_period * params.gear.teeth_pinion,
         np.array([b.clearance for b in params.bearings]),
         model.quasi_static_mesh_force_max(),
-    )
+        drive=speed_profile is not None,
+    )  # fmt: skip
     extra = {
         "engine": "monolithic", "bearing": bearing, "film_model": params.film_model,
         "periods": periods,
     }  # fmt: skip
-    return _march(stepper, bearings, steps, params.time_step, recorder, extra)
+    if speed_profile is not None:
+        extra.update(profile_summary(speed_profile, h, steps))
+    return _march(stepper, bearings, steps, h, recorder, extra, speed_profile)
 
 
-def _march(stepper, bearings, steps: int, h: float, recorder: RunRecorder, extra: dict) -> dict:
+def profile_steps(params: SystemParameters, profile, periods: int) -> tuple[float, int]:
+    """(step h s, steps) of a run of ``params`` on a speed profile
+    (:func:`cosim.physics.drive.run_steps`)."""
+    from cosim.physics.drive import run_steps
+
+    return run_steps(profile, params.gear.teeth_pinion, params.steps_per_mesh_period, periods)
+
+
+def revolution_steps(speed: float, h: float) -> int:
+    """Steps of h (s) in one pinion revolution at ``speed`` (rad/s), at least 1."""
+    return max(1, round(2 * np.pi / (speed * h)))
+
+
+def profile_summary(profile, h: float, steps: int) -> dict:
+    """summary.json's figures of a speed profile."""
+    return {
+        "speed_profile": profile.source,
+        "speed_start": profile.start,
+        "speed_end": profile.speed_at(steps * h),
+        "speed_top": profile.top,
+        "time_step_s": h,
+    }
+
+
+def _march(
+    stepper, bearings, steps: int, h: float, recorder: RunRecorder, extra: dict, profile=None
+) -> dict:
     """Run ``steps`` nominal steps of ``h`` (s) under a :class:`StepControl`, recording
     each; the run's summary (``extra`` added). A failed step ends the run with
     :class:`RunFailed` (a "failed" summary written), an interruption with an
-    "interrupted" summary."""
+    "interrupted" summary. ``profile``: the driving shaft's speed profile (a
+    :class:`~cosim.physics.drive.SpeedProfile`), or None for a constant speed."""
     # A singular Newton matrix is a numerical failure like non-convergence: cut too.
     control = StepControl(retry=(CosimError, np.linalg.LinAlgError))
 
     def attempt(t: float, h: float) -> int:
-        return stepper.step(bearings, h).iterations
+        if profile is None:
+            return stepper.step(bearings, h).iterations
+        return stepper.step(bearings, h, speed=profile.speed_at(t + h)).iterations
 
     try:
         recorder.record_outputs(stepper.start(bearings))
@@ -118,6 +162,21 @@ def system_run_layout(model, system, periods: int) -> tuple[int, int, np.ndarray
     return periods * spp, revolution, clearances
 
 
+def system_profile_layout(model, steps: int, revolution: int, profile):
+    """(h s, steps, steps per revolution, the profile over the run) of a system file's run
+    on a speed profile set up at its start speed: the step is the model's at the top
+    speed (the mesh periods scale with the speed), a ramp keeps ``steps``, a file's
+    profile runs until its last time; the revolution is the fastest mesh's pinion's at
+    the end speed."""
+    h0, start = model.time_step, profile.start
+    h = h0 * start / profile.top
+    if not profile.is_ramp:
+        steps = max(1, int(np.ceil(profile.end_time / h - 1e-9)))
+    profile = profile.over(steps * h)
+    revolution = max(1, round(revolution * h0 / h * start / profile.speed_at(steps * h)))
+    return h, steps, revolution, profile
+
+
 def _control_figures(control: StepControl) -> dict:
     """The step control's counters for summary.json."""
     return {
@@ -146,6 +205,7 @@ def simulate_system(
     bearing: str = "nonlinear",
     periods: int = 256,
     overrides: dict | None = None,
+    speed_profile=None,
 ) -> dict:
     """The monolithic run of a system file (issue 19): results.csv columns per bearing
     and mesh name, summary.json with the figures keyed by name.
@@ -157,6 +217,8 @@ def simulate_system(
             bearing's theory set to the finite-length one).
         periods: periods of the fastest mesh.
         overrides: speed (rad/s), torque (N m) of the drive.
+        speed_profile: a :class:`~cosim.physics.drive.SpeedProfile` of the driving
+            shaft (as :func:`simulate`'s; the speed override must then be absent).
     """
     from dataclasses import replace
 
@@ -175,6 +237,11 @@ def simulate_system(
             "(cosim model gives its modes)"
         )
     overrides = {k: v for k, v in (overrides or {}).items() if v is not None}
+    if speed_profile is not None:
+        if "speed" in overrides:
+            raise InputError("--speed and --speed-profile: give one (the profile's speed at "
+                             "t = 0 is the run's operating point)")  # fmt: skip
+        overrides["speed"] = speed_profile.start
     if overrides:
         for key, value in overrides.items():
             if not (value > 0):
@@ -184,15 +251,23 @@ def simulate_system(
     bearings = model.linear_bearings if bearing == "linear" else model.nonlinear_bearings
     stepper = SystemStepper(model)
     steps, revolution, clearances = system_run_layout(model, system, periods)
+    h = model.time_step
+    if speed_profile is not None:
+        h, steps, revolution, speed_profile = system_profile_layout(
+            model, steps, revolution, speed_profile
+        )
     recorder = RunRecorder(
         out_dir, steps, revolution, clearances, model.quasi_static_mesh_force_max(),
         bearing_names=model.bearing_names, mesh_names=model.mesh_names,
         mount_names=model.mount_names,
         mount_ground=[(*m.stiffness, *m.damping) for m in system.mounts],
+        drive=speed_profile is not None,
     )  # fmt: skip
     extra = {
         "engine": "monolithic", "bearing": bearing, "system": str(system.path or system.name),
         "system_name": system.name, "periods": periods,
         "film_model": "finite" if bearing == "finite" else "as in the file",
     }  # fmt: skip
-    return _march(stepper, bearings, steps, model.time_step, recorder, extra)
+    if speed_profile is not None:
+        extra.update(profile_summary(speed_profile, h, steps))
+    return _march(stepper, bearings, steps, h, recorder, extra, speed_profile)

@@ -210,6 +210,7 @@ def simulate_file(
     unbalance_scale: float = 1.0,
     coupling: str = "newton",
     tolerance: float = 1e-9,
+    speed_profile=None,
 ) -> dict:
     """Run a system file (a variant of it); writes results.csv and summary.json.
 
@@ -219,6 +220,8 @@ def simulate_file(
         periods: periods of the fastest mesh. speed, torque: the drive's (rad/s, N m;
             None: the file's). unbalance_scale: factor on every wheel's unbalance.
         coupling, tolerance: the FMU engine's (:func:`cosim.cosimulation.simulate`).
+        speed_profile: a run-up's :class:`~cosim.physics.drive.SpeedProfile` (then
+            ``speed`` is None), in both engines.
 
     Returns:
         The summary, with ``bearing_swap`` (None: the file's bearings; then ``bearing``
@@ -239,6 +242,7 @@ def simulate_file(
             coupling=coupling,
             periods=periods,
             tolerance=tolerance,
+            speed_profile=speed_profile,
             **overrides,
         )
     else:
@@ -256,6 +260,7 @@ def simulate_file(
             bearing="linear" if bearing == "linear" else "nonlinear",
             periods=periods,
             overrides=overrides,
+            speed_profile=speed_profile,
         )
     if bearing is not None:
         summary["bearing"] = bearing

@@ -41,6 +41,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "linear (the short film's coefficients) in both engines; spring bearings stay",
     )
     p.add_argument("--speed", type=float, help="pinion speed, rad/s (default 700 or the SSP's)")
+    p.add_argument(
+        "--speed-profile",
+        metavar="START:STOP|FILE.csv",
+        help="run-up or coast-down of the pinion shaft: START:STOP rad/s, a linear ramp over "
+        "the run (--periods mesh periods at the top speed), or a CSV file with columns time "
+        "(s, from 0), speed (rad/s), linear between its rows, the run ending at its last time. "
+        "The system is set up at the speed at t = 0; the step is one mesh period at the top "
+        "speed / 32; results.csv gets drive_speed (docs/guide/run-ups.md)",
+    )
     p.add_argument("--torque", type=float, help="input torque, N·m (default 200 or the SSP's)")
     p.add_argument(
         "--unbalance",
@@ -98,6 +107,20 @@ def check_arguments(args: argparse.Namespace) -> None:
             )
     if args.unbalance is not None:  # at the run's speed once known (the SSP's, the model's)
         limits.check_unbalance(args.unbalance, args.speed or 0.0)
+    if getattr(args, "speed_profile", None) is not None:
+        from cosim.physics.drive import speed_profile
+
+        if args.speed is not None:
+            raise InputError(
+                "--speed and --speed-profile: give one (the profile's speed at t = 0 is the "
+                "run's operating point)"
+            )
+        args.profile = speed_profile(args.speed_profile)
+        top = args.profile.top
+        if args.unbalance is not None:
+            limits.check_unbalance(args.unbalance, top)
+    else:
+        args.profile = None
     limits.output_folder(args.out)
 
 
@@ -188,13 +211,14 @@ def _simulate(args: argparse.Namespace):
             )
         summary = simulate_system_ssp(
             args.system, args.out, coupling=args.coupling, periods=args.periods,
-            tolerance=args.tolerance, **overrides,
+            tolerance=args.tolerance, speed_profile=args.profile, **overrides,
         )  # fmt: skip
         return summary, None
     if args.engine == "cosim":
         summary = cosimulation.simulate(
             args.system, args.out, coupling=args.coupling, periods=args.periods,
-            bearing=args.bearing, tolerance=args.tolerance, **overrides,
+            bearing=args.bearing, tolerance=args.tolerance, speed_profile=args.profile,
+            **overrides,
         )  # fmt: skip
         if args.plot:  # plots on the system's own structure parameters (clearances, speed)
             film = summary.get("film_model")
@@ -223,8 +247,13 @@ def _simulate(args: argparse.Namespace):
         params = replace(params, **overrides)
         from cosim.limits import check_unbalance
 
-        check_unbalance(params.unbalance, params.speed)
-        summary = monolithic.simulate(params, args.out, bearing=bearing, periods=args.periods)
+        profile = args.profile
+        check_unbalance(params.unbalance, params.speed if profile is None else profile.top)
+        summary = monolithic.simulate(
+            params, args.out, bearing=bearing, periods=args.periods, speed_profile=profile
+        )
+    if args.profile is not None and params is not None:  # set up at the profile's start
+        params = replace(params, speed=args.profile.start)
     return summary, params
 
 
@@ -292,5 +321,5 @@ def _simulate_file(args: argparse.Namespace, overrides: dict) -> dict:
         args.system, args.out, engine=args.engine, bearing=args.bearing, periods=args.periods,
         coupling=args.coupling, tolerance=args.tolerance,
         unbalance_scale=1.0 if args.unbalance_scale is None else args.unbalance_scale,
-        **overrides,
+        speed_profile=getattr(args, "profile", None), **overrides,
     )  # fmt: skip
