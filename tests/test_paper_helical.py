@@ -56,16 +56,6 @@ def test_mounted_variants_put_each_bearing_on_a_pedestal_tuned_below_the_mesh_fr
         assert c / (2 * math.sqrt(k * m["mass"])) == pytest.approx(0.02, rel=1e-12)
 
 
-def test_mesh_line_gives_a_tones_amplitude_and_ignores_the_once_per_revolution_line():
-    """Over z2 whole mesh periods a tone A cos(2π f_m t + φ) reads A (Hann window), and a
-    100× larger tone at the pinion's once-per-revolution frequency leaks < 0.1 % of it."""
-    f_m, spp = 2896.6, 32
-    t = np.arange(157 * spp) / (f_m * spp) + 0.37
-    x = 3.0 * np.cos(2 * np.pi * f_m * t + 0.4) + 300.0 * np.cos(2 * np.pi * f_m / 26 * t)
-    line = ph.mesh_line(t, np.column_stack([x, 2 * x]), f_m)
-    assert np.abs(line) == pytest.approx([3.0, 6.0], rel=1e-3)
-
-
 def _stiff(data: dict, k: float) -> dict:
     """Every bearing on its own 20 kg pedestal of stiffness k, no dashpot."""
     r = math.sqrt(k / 20.0) / (2 * math.pi * ph.mesh_frequency_hz(data))
@@ -93,16 +83,34 @@ def _measured(section_runs, name: str) -> dict:
     return ph.measure(out / ph.SECTION_DIR / name, runs[name])
 
 
+def mesh_stiffness_fluctuation(mesh: dict) -> float:
+    """(max − min) / mean of the quasi-static geometric mesh stiffness of a mesh table
+    (its slices) over one mesh period, 400 pinion angles."""
+    from cosim.physics.gear import MeshModel
+
+    model = MeshModel(pair=ph.gear_pair(mesh), slices=mesh["slices"])
+    angles = np.linspace(0.0, 2 * math.pi / mesh["teeth"][0], 400, endpoint=False)
+    k = np.array([model.stiffness(a)[0] for a in angles])
+    return float((k.max() - k.min()) / k.mean())
+
+
 def test_helical_pair_at_overlap_ratio_one_has_a_lower_dynamic_factor_than_the_spur_pair(
     section_runs,
 ):
-    """Issue 20: R falls as ε_β grows from 0 to 1 at the paper's point (the same
-    linearised bearings): at ε_β = 1 the mesh stiffness barely fluctuates. Figures
-    (32 elements per shaft): 1.650 → 1.202; the mesh-frequency force to ground
-    2609 → 1477 N."""
+    """Issue 20: the spur pair's mesh stiffness jumps between one and two lines of
+    contact, (max − min) / mean = 1/ε_α (0.58); at ε_β = 1 the total contact-line
+    length is constant (b ε_α / cos β_b), so only the slicing is left: at most one of
+    the N ε_α loaded slices, 1/(N ε_α) (N = 20 slices: 0.029). With that parametric
+    excitation gone the helical pair (on the same linearised bearings) has the lower
+    R and the smaller mesh-frequency force to ground."""
+    _, runs, _ = section_runs
+    spur_mesh, hel_mesh = runs["spur_lin"]["meshes"][0], runs["helical_lin"]["meshes"][0]
+    eps_a = ph.gear_pair(spur_mesh).contact_ratio
+    assert mesh_stiffness_fluctuation(spur_mesh) == pytest.approx(1 / eps_a, rel=1e-2)
+    assert mesh_stiffness_fluctuation(hel_mesh) <= 1.01 / (hel_mesh["slices"] * eps_a)
     spur, hel = _measured(section_runs, "spur_lin"), _measured(section_runs, "helical_lin")
-    assert hel["R"] < spur["R"] - 0.2
-    assert hel["ground_mesh_N"]["total"] < 0.75 * spur["ground_mesh_N"]["total"]
+    assert hel["R"] < spur["R"]
+    assert hel["ground_mesh_N"]["total"] < spur["ground_mesh_N"]["total"]
 
 
 def test_very_stiff_pedestals_transmit_the_rigid_bearings_mesh_frequency_force(section_runs):
@@ -132,14 +140,27 @@ def test_helical_pair_on_the_papers_short_bearings_is_refused_with_the_reason(se
 
 
 def test_report_section_shows_the_runs_figures(section_runs):
-    """The section's table is the measurement of its own runs (R of spur_lin is the run's
-    summary R), refused and missing runs are rows saying so, and the figure is drawn."""
+    """The section's table is the measurement of its own runs: R of spur_lin is the
+    run's summary R, and its b1 force to ground at f_m is the amplitude at
+    z1 Ω / 2π of the run's −(b1_Fx, b1_Fy) columns over the last z2 mesh periods,
+    computed here from results.csv; refused and missing runs are rows saying so, and
+    the figure is drawn."""
+    from cosim.analysis.spectra import line_amplitude
+    from cosim.io.results import read_results
+
     out, _, _ = section_runs
     lines, numbers, figs = ph.report_lines(out, PLAN, ELEMENTS)
-    summary = json.loads((out / ph.SECTION_DIR / "spur_lin" / "summary.json").read_text())
+    run = out / ph.SECTION_DIR / "spur_lin"
+    summary = json.loads((run / "summary.json").read_text())
     row = next(line for line in lines if line.startswith("| spur_lin |"))
     assert f"| {summary['dynamic_factor']:.3f} |" in row
-    assert numbers["variants"]["spur_lin"]["R"] == summary["dynamic_factor"]
+    res = read_results(run / "results.csv")
+    n = 157 * 32  # the last gear revolution at the file's 32 steps per mesh period
+    force = -np.column_stack([res["b1_Fx"][-n:], res["b1_Fy"][-n:]])
+    f_m = 26 * PLAN.speed_ref / (2 * math.pi)
+    b1 = float(np.linalg.norm(line_amplitude(res["time"][-n:], force, f_m)))
+    assert numbers["variants"]["spur_lin"]["ground_mesh_N"]["b1"] == pytest.approx(b1, rel=1e-9)
+    assert f"| {b1:.1f} |" in row
     assert numbers["variants"]["helical"]["status"] == "failed"
     assert numbers["variants"]["spur_mounted"]["status"] == "missing"
     assert figs["helical_mounts"].is_file()

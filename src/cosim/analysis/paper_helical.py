@@ -29,7 +29,8 @@ Figures per run (:func:`measure`):
   report's Figs. 7–9 window);
 - per bearing, the force it passes to ground at the mesh frequency f_m = z1 Ω / 2π:
   the amplitude √(|F̂x|² + |F̂y|²) of the Fourier coefficients at f_m over the last gear
-  revolution (z2 whole mesh periods, Hann window). On rigid ground that is the bearing
+  revolution (z2 whole mesh periods, periodic Hann window:
+  :func:`cosim.analysis.spectra.line_amplitude`). On rigid ground that is the bearing
   force; on a pedestal it is the pedestal's spring and dashpot force k·x + c·v (the
   bearing force minus the pedestal's inertia force). ``total`` is the amplitude of the
   vector sum over the four bearings (complex coefficients added), what the ground as
@@ -46,6 +47,7 @@ from pathlib import Path
 import numpy as np
 import tomllib
 
+from cosim.analysis.spectra import line_amplitude
 from cosim.systems import PAPER
 
 SECTION_DIR = "helical_mounts"
@@ -282,17 +284,6 @@ def run_section(out_dir: Path, plan, client=None, elements: int | None = None) -
 # ---------------------------------------------------------------------- measuring
 
 
-def mesh_line(t: np.ndarray, x: np.ndarray, f: float) -> np.ndarray:
-    """Complex amplitude X of x(t) ≈ Re(X e^{i 2π f t}) + ... at frequency f (Hz), over
-    samples t that span a whole number of periods of f (periodic Hann window, so a
-    pure tone gives its amplitude exactly and neighbouring lines leak little).
-    ``x`` may be (n,) or (n, k)."""
-    n = len(t)
-    w = 0.5 * (1.0 - np.cos(2 * np.pi * np.arange(n) / n))
-    e = np.exp(-2j * np.pi * f * t)
-    return 2.0 * np.tensordot(w * e, x, axes=(0, 0)) / w.sum()
-
-
 def measure(run_dir: Path, data: dict) -> dict:
     """The section's figures of one finished run (see the module docstring): R,
     ``p2p_N`` {bearing: peak-to-peak |F| over the last gear revolution},
@@ -326,10 +317,10 @@ def measure(run_dir: Path, data: dict) -> dict:
             cols = [res[f"{m['name']}_{q}"][n - whole :] for q in ("x", "y", "vx", "vy")]
             x, v = np.column_stack(cols[:2]), np.column_stack(cols[2:])
             force = k * x + c * v  # what the pedestal's springs and dashpots pass to ground
-            pedestal[name] = float(np.linalg.norm(mesh_line(t, x, f_m)) * 1e6)
+            pedestal[name] = float(np.linalg.norm(line_amplitude(t, x, f_m)) * 1e6)
         else:
             force = -np.column_stack([fx[n - whole :], fy[n - whole :]])  # ground gets −F
-        line = mesh_line(t, force, f_m)
+        line = line_amplitude(t, force, f_m)
         total += line
         ground[name] = float(np.linalg.norm(line))
     ground["total"] = float(np.linalg.norm(total))

@@ -15,7 +15,8 @@ window w); half a bin off, A × (2/π) / (1 − 1/4) ≈ 0.849 A (the window's
 scalloping loss).
 The window-weighted mean of each slice is removed first (bin 0 is zero).
 
-numpy only (numpy.fft), matplotlib for the figures; nothing from scipy.
+numpy only (numpy.fft, through :mod:`cosim.analysis.spectra`), matplotlib for the
+figures; nothing from scipy.
 Units: time s, speeds rad/s of the driving shaft, frequencies Hz.
 """
 
@@ -26,6 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from cosim.analysis.spectra import amplitude_spectrum
 
 #: a drive speed varies when max − min exceeds this fraction of its largest magnitude
 MIN_VARIATION = 1e-3
@@ -145,11 +148,8 @@ def waterfall(
     hop = max(1, int(round(seg * (1 - overlap))), -(-(n - seg) // (MAX_SLICES - 1)))
     starts = np.arange(0, n - seg + 1, hop)
     dt = (time[-1] - time[0]) / (n - 1)
-    win = 0.5 - 0.5 * np.cos(2 * np.pi * np.arange(seg) / seg)  # periodic Hann
     idx = starts[:, None] + np.arange(seg)[None, :]
-    x = signal[idx]
-    x = x - (x @ win)[:, None] / win.sum()  # the window-weighted mean: bin 0 is 0
-    amp = 2 * np.abs(np.fft.rfft(x * win, axis=1)) / win.sum()
+    amp = amplitude_spectrum(signal[idx])  # periodic Hann, weighted mean removed: bin 0 is 0
     return Waterfall(
         time=time[idx].mean(axis=1),
         speed=speed[idx].mean(axis=1),
