@@ -551,37 +551,27 @@ class ToothMode:
 def tooth_mode(params) -> ToothMode:
     """The damped tooth mode of ``GearShaftModel(params)`` (see :class:`ToothMode`).
 
-    The eigenproblem is the physical state-space form of the model's
-    :meth:`linearised_system`, ż = [[0, I], [−M⁻¹K, −M⁻¹C]] z, solved here with
-    its eigenvectors (``cosim model --campbell`` solves it on the modal basis);
-    the mesh share is the strain energy of the complex shape on the symmetric
-    stiffness (:func:`cosim.analysis.campbell.energy_shares`). Among the
-    underdamped modes the one with the largest mesh share is the tooth mode.
+    The damped modes are ``cosim model --campbell``'s
+    (:func:`cosim.analysis.campbell.damped_eigen`: the state-space eigenproblem of
+    :func:`cosim.physics.damping.damped_modes` on the model's full modal basis, an
+    exact change of coordinates of :meth:`linearised_system`), with their complex
+    shapes; the mesh share is the strain energy of the complex shape on the symmetric
+    stiffness (:func:`cosim.analysis.campbell.energy_shares`). Among the underdamped
+    modes the one with the largest mesh share is the tooth mode.
     """
-    import scipy.linalg
-    from threadpoolctl import threadpool_limits
-
-    from cosim.analysis.campbell import energy_shares
+    from cosim.analysis.campbell import damped_eigen, energy_shares
     from cosim.physics.structure import GearShaftModel
 
     model = GearShaftModel(params)
-    m, c, k = model.linearised_system()
-    n = m.shape[0]
-    with threadpool_limits(limits=1, user_api="blas"):
-        lu = scipy.linalg.lu_factor(m)
-        lower = [-scipy.linalg.lu_solve(lu, k), -scipy.linalg.lu_solve(lu, c)]
-        state = np.block([[np.zeros((n, n)), np.eye(n)], lower])
-        lam, vec = np.linalg.eig(state)
-    keep = np.flatnonzero(lam.imag > 0)
-    shares = energy_shares(model, vec[:n, keep])["mesh"]
+    freq, zeta, shapes = damped_eigen(model)
+    shares = energy_shares(model, shapes)["mesh"]
     best = int(np.argmax(shares))
-    lam_t = lam[keep[best]]
     n_und = min(40, len(model.natural_frequencies))
     und = [model.mode_energy_shares(j)["mesh"] for j in range(n_und)]
     return ToothMode(
         speed=float(params.speed),
-        frequency=float(lam_t.imag / (2 * math.pi)),
-        damping_ratio=float(-lam_t.real / abs(lam_t)),
+        frequency=float(freq[best]),
+        damping_ratio=float(zeta[best]),
         mesh_share=float(shares[best]),
         undamped=float(model.natural_frequencies[int(np.argmax(und))]),
     )
