@@ -9,6 +9,8 @@ import pytest
 
 from cosim.errors import InputError
 from cosim.physics.rolling_bearing import (
+    EXPONENTS,
+    J_R_ZERO_CLEARANCE,
     RollingBearing,
     contact_stiffness,
     hertz_point_stiffness,
@@ -79,6 +81,10 @@ def test_load_distribution_integral_zero_clearance_values():
     assert load_distribution_integral(0.5, 10 / 9) == pytest.approx(
         _gamma_integral(10 / 9), rel=1e-9
     )
+    # the static solver's seed is the integral at each kind's own exponent
+    for kind, n in EXPONENTS.items():
+        assert J_R_ZERO_CLEARANCE[kind] == pytest.approx(load_distribution_integral(0.5, n),
+                                                         abs=5e-5), kind  # fmt: skip
 
 
 @pytest.mark.parametrize("z", [9, 10, 12, 15, 20])

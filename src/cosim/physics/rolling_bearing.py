@@ -59,8 +59,10 @@ from cosim.errors import ConvergenceError, InputError
 
 #: load–deflection exponents n of Q = K_n δ^n
 EXPONENTS = {"ball": 1.5, "roller": 10.0 / 9.0}
-#: Harris's load-distribution integral J_r(ε = 0.5) (zero clearance), per kind
-J_R_ZERO_CLEARANCE = {"ball": 0.2288, "roller": 0.2453}
+#: Harris's load-distribution integral J_r(ε = 0.5) (zero clearance), per kind, for the
+#: exponents of :data:`EXPONENTS` (:func:`load_distribution_integral`: 0.22883 at 3/2,
+#: 0.24480 at 10/9; Harris's 0.2453 is for 1.1); it only seeds Newton's method
+J_R_ZERO_CLEARANCE = {"ball": 0.2288, "roller": 0.2448}
 #: Palmgren's roller–raceway constant: Q = 8.06e4 l^(8/9) δ^(10/9) (N, mm)
 PALMGREN_ROLLER = 8.06e4
 
