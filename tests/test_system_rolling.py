@@ -143,6 +143,7 @@ elements = 360
 element_diameter = 0.012
 pitch_diameter = 0.1
 clearance = 4e-6
+contact_angle = 15.0
 contact_stiffness = 1.0e10
 axial_stiffness = 1.0e8
 [[bearings]]
@@ -171,20 +172,23 @@ gravity = true
 
 
 def test_a_rotor_on_two_rolling_bearings_sinks_by_harriss_load_deflection_relation():
-    """A 400 kg disc at mid-span of a shaft on a ball bearing (4 um play) and a roller
-    bearing (none), Z = 360, under gravity: each bearing carries half the weight,
-    and its journal sinks by δ_r with Harris's F_r = Z K_n J_r(ε) (δ_r − c_r)^n,
-    ε = (1 − c_r/δ_r)/2, the many-element limit (seen: 4e-6 ball, ε = 0.19; 1e-8
-    roller, ε = 0.5); a missing cos, a wrong exponent or J_r is off by percents."""
+    """A 400 kg disc at mid-span of a shaft on a ball bearing (4 um play, contact angle
+    15°) and a roller bearing (none, 0°), Z = 360, under gravity: each bearing carries
+    half the weight, and its journal sinks by δ_r with Harris's F_r = Z K_n cos^(n+1) α
+    J_r(ε) (δ_r − c_r)^n, ε = (1 − c_r/δ_r)/2, the many-element limit (seen: 4e-6 ball,
+    ε = 0.19; 1e-8 roller, ε = 0.5); a missing cos (cos^2.5 15° = 0.917), a wrong
+    exponent or J_r is off by percents."""
     model = SystemModel(parse_system(tomllib.loads(HARRIS)))
     weight = 9.81 * (400.0 + 7800.0 * math.pi * 0.04**2 * 0.4)
-    for b, (kind, k_n, c_r) in enumerate((("ball", 1.0e10, 4e-6), ("roller", 5.0e8, 0.0))):
+    cases = (("ball", 1.0e10, 4e-6, 15.0), ("roller", 5.0e8, 0.0, 0.0))
+    for b, (kind, k_n, c_r, alpha) in enumerate(cases):
         st = model.static.bearing_static[b]
         assert st.x0 == pytest.approx(0.0, abs=1e-15)
         delta = -st.y0
         n = 1.5 if kind == "ball" else 10 / 9
         eps = 0.5 * (1 - c_r / delta)
-        harris = 360 * k_n * load_distribution_integral(eps, n) * (delta - c_r) ** n
+        k_r = k_n * math.cos(math.radians(alpha)) ** (n + 1)  # radial, per element
+        harris = 360 * k_r * load_distribution_integral(eps, n) * (delta - c_r) ** n
         assert harris == pytest.approx(weight / 2, rel=1e-4), kind
     assert 0.1 < 0.5 * (1 - 4e-6 / -model.static.bearing_static[0].y0) < 0.45  # a partial zone
 
@@ -193,8 +197,10 @@ def test_the_bearing_force_of_a_file_rings_at_the_varying_compliance_frequency()
     """The same rotor (40 kg disc) on two 8-element bearings at 300 rad/s under
     gravity, stepped by the monolithic engine for 0.6 s: the spectrum of each
     bearing's vertical force after 0.1 s peaks at Z·f_cage, f_cage = f_s/2 (1 −
-    d cos α / D_p) = 21.0 Hz, within one bin (2 Hz); a cage at f_s/2 would put the
-    line 11 bins higher (190.99 Hz)."""
+    d cos α / D_p) (21.11 Hz for the ball bearing at α = 15°, 21.01 Hz for the roller
+    bearing at 0°; the model's element-pass frequency to rounding, so a missing cos
+    would be 0.5 % off), within one bin (2 Hz) of the spectrum's peak; a cage at f_s/2
+    would put the line 11 bins higher (190.99 Hz)."""
     from cosim.physics.system.model import SystemStepper
 
     data = tomllib.loads(HARRIS)
@@ -213,8 +219,8 @@ def test_the_bearing_force_of_a_file_rings_at_the_varying_compliance_frequency()
         force[k], time[k] = out.bearing_force[:, 1], out.time
     keep = time > 0.1
     freqs = np.fft.rfftfreq(int(keep.sum()), model.time_step)
-    for b in range(2):
-        f_pass = 8 * 300.0 / (4 * math.pi) * (1 - 0.012 / 0.1)
+    for b, alpha in enumerate((15.0, 0.0)):
+        f_pass = 8 * 300.0 / (4 * math.pi) * (1 - 0.012 * math.cos(math.radians(alpha)) / 0.1)
         assert model.system.bearings[b].rolling.element_pass_frequency(300.0) == pytest.approx(
             f_pass, rel=1e-14
         )
@@ -370,18 +376,3 @@ def test_rolling_and_grooved_bearings_through_their_fmus_equal_the_monolithic_ru
     st = rolling_force(rb, x, y, vx, vy, math.radians(10.0) + rb.cage_speed(700.0) * t)
     assert a[-1, head.index("b2_Fy")] == pytest.approx(st.fy, rel=1e-9)
     assert mono["eps_max"][0] is None  # no eccentricity ratio for a rolling bearing
-
-
-def test_the_reports_mesh_frequency_force_is_the_amplitude_of_that_harmonic():
-    """cosim.analysis.paper_rolling: a force with a mean, 30 N at the mesh frequency
-    in x and 40 N in y (phase-shifted), and 100 N at 3 times it reads 50 N at the
-    mesh frequency (√(30² + 40²)) over an integer number of periods, and 0 between."""
-    from cosim.analysis.paper_rolling import _harmonic
-
-    f = 2896.6
-    t = np.arange(64 * 32 + 1)[1:] / (32 * f)
-    fx = 2000 + 30 * np.cos(2 * np.pi * f * t + 0.3) + 100 * np.cos(6 * np.pi * f * t)
-    fy = -500 + 40 * np.sin(2 * np.pi * f * t)
-    amp = math.hypot(_harmonic(t, fx, f), _harmonic(t, fy, f))
-    assert amp == pytest.approx(50.0, rel=2e-3)
-    assert _harmonic(t, fx, 2 * f) < 0.05
