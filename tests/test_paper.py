@@ -421,14 +421,27 @@ def test_entry_stiffness_ratio_of_a_spur_pair_with_contact_ratio_between_one_and
 
 
 def test_report_compares_journal_and_rolling_bearings_from_its_own_runs(tiny_paper):
-    """Issue 23: the section is there, its R is each run's summary, and its
-    mesh-frequency force is the harmonic of that run's bearing force."""
+    """Issue 23: the section is there, at the plan's reference point, its R is each
+    run's summary R, and its b1 force at f_mesh is the amplitude at z1 Ω_ref / 2π of
+    that run's (b1_Fx, b1_Fy) columns over the last half of the run (15 of 30 mesh
+    periods), computed here from results.csv."""
+    from cosim.analysis.spectra import line_amplitude
+    from cosim.io.results import read_results
+
+    plan = tiny_plan()
     text = (tiny_paper / "report.md").read_text()
     assert "## Journal bearings against rolling bearings" in text
+    assert f"The paper's case ({plan.speed_ref:g} rad/s, {plan.torque_ref:g} N·m" in text
     numbers = json.loads((tiny_paper / "report.json").read_text())["rolling_bearings"]
+    f_mesh = 26 * plan.speed_ref / (2 * np.pi)
     for variant in ("journal", "ball", "roller"):
         run = tiny_paper / "rolling" / variant
         summary = json.loads((run / "summary.json").read_text())
-        assert summary["periods"] == tiny_plan().periods
-        assert numbers[variant]["R"] == summary["dynamic_factor"]
+        assert summary["periods"] == plan.periods
         assert f"| {variant} | {summary['dynamic_factor']:.3f} | b1 |" in text
+        res = read_results(run / "results.csv")
+        n = (plan.periods // 2) * 32  # the file's 32 steps per mesh period
+        force = np.column_stack([res["b1_Fx"][-n:], res["b1_Fy"][-n:]])
+        b1 = float(np.linalg.norm(line_amplitude(res["time"][-n:], force, f_mesh)))
+        assert numbers[variant]["mesh"][0] == pytest.approx(b1, rel=1e-9), variant
+        assert f"| b1 | {summary['bearing_force_p2p'][0]:.0f} | {b1:.1f} |" in text

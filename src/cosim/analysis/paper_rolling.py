@@ -1,21 +1,23 @@
 """The paper's case on journal bearings against the same shafts on rolling bearings
 (issue 23 item 2): a ``cosim paper`` report section computed from runs.
 
-Three monolithic runs of the paper's system file (``cosim.systems.PAPER``) at the
-reference point (700 rad/s, 200 N·m, m·e = 0.5 mm, the plan's viscosity and mesh
-periods): its four short journal bearings; the same shafts on deep-groove ball
-bearings; on cylindrical roller bearings. Both rolling sets are the catalogue-like
-bearing of each journal's bore (the shafts do not change) — the journal bearings'
-static loads, about 2.05 kN per bearing, are far below their static load ratings
-(:func:`sizing`: the loaded elements and the largest contact load); the ball bearings are those of
-``ssp/paper_rolling.ssp``. :data:`SIZING` says how each was sized.
+Three monolithic runs of the paper's system file (``cosim.systems.PAPER``) at the plan's
+reference point (its speed, torque, unbalance and viscosity, as the helical section:
+:func:`cosim.analysis.paper_helical.at_point`; the plan's mesh periods): its four short
+journal bearings; the same shafts on deep-groove ball bearings; on cylindrical roller
+bearings. Both rolling sets are the catalogue-like bearing of each journal's bore (the
+shafts do not change) — the journal bearings' static loads, about 2.05 kN per bearing,
+are far below their static load ratings (:func:`sizing`: the loaded elements and the
+largest contact load); the ball bearings are those of ``ssp/paper_rolling.ssp``.
+:data:`SIZING` says how each was sized.
 
 Figures per bearing: R (the dynamic tooth-load factor, summary.json), the bearing
 force peak-to-peak (|F| over the last pinion revolution, summary.json) and the
 amplitude of the bearing force vector at the mesh frequency,
-√(|F̂x|² + |F̂y|²) over the last ``min(128, periods/2)`` mesh periods (Hann window,
-an integer number of mesh periods): the force passed to a rigid housing at the
-mesh frequency (the outer ring is fixed to ground; the housing gets −F).
+√(|F̂x|² + |F̂y|²) over the last ``min(128, periods/2)`` mesh periods (an integer
+number of them; :func:`cosim.analysis.spectra.line_amplitude`, periodic Hann
+window): the force passed to a rigid housing at the mesh frequency (the outer ring
+is fixed to ground; the housing gets −F).
 
 :func:`run_rolling` runs what is missing into ``OUT/rolling/<variant>/``;
 :func:`report_lines` reads those runs (never runs anything).
@@ -30,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.analysis.spectra import line_amplitude
 from cosim.physics.rolling_bearing import RollingBearing
 
 #: variant -> how its bearings were sized (the report prints it)
@@ -76,58 +79,71 @@ def rolling_bearing(kind: str, bore: float) -> RollingBearing:
     return RollingBearing("roller", z, d, pitch, clearance=play, roller_length=d)
 
 
-def paper_system(variant: str, viscosity: float):
-    """The paper's system file with its journal bearings (viscosity in Pa·s) or with
-    the rolling bearings of ``variant`` ("ball", "roller") at the same stations."""
-    from cosim.physics.system import load_system
+def paper_system(variant: str, plan):
+    """The paper's system file at the reference point of ``plan`` (a
+    :class:`~cosim.analysis.paper.PaperPlan`: speed, torque, viscosity, unbalance, as
+    the helical section's :func:`~cosim.analysis.paper_helical.at_point`) with its
+    journal bearings or with the rolling bearings of ``variant`` ("ball", "roller")
+    at the same stations."""
+    from cosim.analysis.paper_helical import at_point, paper_data
+    from cosim.physics.system import parse_system
     from cosim.systems import PAPER
 
-    system = load_system(PAPER)
+    data = at_point(paper_data(), plan.speed_ref, plan.torque_ref, plan.viscosity,
+                    plan.unbalance_ref)  # fmt: skip
+    system = parse_system(data, source=str(PAPER), path=PAPER)
+    if variant == "journal":
+        return replace(system, name=f"paper_{variant}")
     bearings = []
     for b in system.bearings:
-        if variant == "journal":
-            bearings.append(replace(b, viscosity=viscosity))
-            continue
         rb = rolling_bearing(variant, b.diameter)
         bearings.append(replace(b, model=variant, rolling=rb, clearance=rb.clearance,
                                 diameter=None, length=None, viscosity=None))  # fmt: skip
     return replace(system, name=f"paper_{variant}", bearings=tuple(bearings))
 
 
-def _harmonic(t: np.ndarray, f: np.ndarray, freq: float) -> float:
-    """Amplitude of the component of f at freq (Hz): Hann-windowed DFT, amplitude-corrected."""
-    w = np.hanning(t.size)
-    phase = np.exp(-2j * math.pi * freq * (t - t[0]))
-    return float(2 * abs(np.sum(w * (f - f.mean()) * phase)) / w.sum())
-
-
 def run_rolling(out_dir: Path, plan) -> dict[str, dict]:
     """Run the variants missing under ``out_dir/rolling`` (monolithic; the plan's
-    periods and viscosity); returns each variant's summary."""
+    reference point and periods; a run at another point is run again); returns each
+    variant's summary."""
     from cosim.errors import RunFailed
     from cosim.monolithic import simulate_system
 
     out = {}
     for variant in VARIANTS:
         folder = Path(out_dir) / "rolling" / variant
-        summary = _summary(folder, plan.periods)
+        summary = _summary(folder, plan)
         if summary is None or summary.get("status") != "ok":
-            system = paper_system(variant, plan.viscosity)
+            system = paper_system(variant, plan)
             try:
                 summary = simulate_system(system, folder, periods=plan.periods)
             except RunFailed as err:  # its summary.json says why; the report lists it
                 summary = err.summary
+            folder.mkdir(parents=True, exist_ok=True)
+            (folder / POINT_FILE).write_text(json.dumps(_point(plan)))
         out[variant] = summary
     return out
 
 
-def _summary(folder: Path, periods: int) -> dict | None:
-    """The run's summary.json if it ran ``periods`` mesh periods (ok or failed)."""
-    path = folder / "summary.json"
-    if not path.is_file():
+#: the reference point a run in ``rolling/<variant>/`` was made at (JSON)
+POINT_FILE = "point.json"
+
+
+def _point(plan) -> dict:
+    return {"speed": plan.speed_ref, "torque": plan.torque_ref,
+            "unbalance": plan.unbalance_ref, "viscosity": plan.viscosity}  # fmt: skip
+
+
+def _summary(folder: Path, plan) -> dict | None:
+    """The run's summary.json if it ran ``plan``'s mesh periods at its reference point
+    (ok or failed)."""
+    path, point = folder / "summary.json", folder / POINT_FILE
+    if not (path.is_file() and point.is_file()):
+        return None
+    if json.loads(point.read_text()) != _point(plan):
         return None
     summary = json.loads(path.read_text())
-    return summary if summary.get("periods") == periods else None
+    return summary if summary.get("periods") == plan.periods else None
 
 
 def sizing(variant: str, load: float = STATIC_LOAD) -> list[dict]:
@@ -145,18 +161,11 @@ def sizing(variant: str, load: float = STATIC_LOAD) -> list[dict]:
     return rows
 
 
-def _shaft_speed(system, bearing) -> float:
-    """rad/s, signed: the drive speed on the driving shaft, −speed z1/z2 on the other."""
-    speed = system.drive.speed
-    if bearing.shaft == system.drive.shaft:
-        return speed
-    z1, z2 = system.meshes[0].teeth
-    return -speed * z1 / z2
-
-
 def analyse(folder: Path, system) -> dict:
-    """R, |F| p2p and the mesh-frequency force per bearing of one finished run."""
+    """R, |F| p2p and the mesh-frequency force per bearing of one finished run, and
+    each bearing's shaft speed (rad/s, signed: :meth:`SystemModel.bearing_speed`)."""
     from cosim.io.results import read_results
+    from cosim.physics.system.model import SystemModel
 
     summary = json.loads((folder / "summary.json").read_text())
     data = read_results(folder / "results.csv")
@@ -168,16 +177,18 @@ def analyse(folder: Path, system) -> dict:
     periods = min(ANALYSED_PERIODS, summary["periods"] // 2)
     n = periods * per_period
     t = data["time"][-n:]
+    model = SystemModel(system)
+    speeds = [model.bearing_speed(i) for i in range(len(system.bearings))]
     mesh, passing = [], []
-    for b in system.bearings:
-        fx, fy = data[f"{b.name}_Fx"][-n:], data[f"{b.name}_Fy"][-n:]
-        mesh.append(math.hypot(_harmonic(t, fx, f_mesh), _harmonic(t, fy, f_mesh)))
+    for b, speed_b in zip(system.bearings, speeds, strict=True):
+        force = np.column_stack([data[f"{b.name}_Fx"][-n:], data[f"{b.name}_Fy"][-n:]])
+        mesh.append(float(np.linalg.norm(line_amplitude(t, force, f_mesh))))
         if b.rolling is not None:
-            f_pass = b.rolling.element_pass_frequency(_shaft_speed(system, b))
+            f_pass = b.rolling.element_pass_frequency(speed_b)
             if f_pass * n * dt < PASS_CYCLES:  # not resolved apart from the mean
                 passing.append(None)
                 continue
-            passing.append(math.hypot(_harmonic(t, fx, f_pass), _harmonic(t, fy, f_pass)))
+            passing.append(float(np.linalg.norm(line_amplitude(t, force, f_pass))))
     return {
         "R": summary["dynamic_factor"],
         "p2p": summary["bearing_force_p2p"],
@@ -186,13 +197,14 @@ def analyse(folder: Path, system) -> dict:
         "f_mesh_hz": f_mesh,
         "analysed_periods": periods,
         "wall_time_s": summary.get("wall_time_s"),
+        "bearing_speed_rad_s": speeds,
     }
 
 
 def report_lines(out_dir: Path, plan) -> tuple[list[str], dict]:
     """The report.md section and its numbers (empty when :func:`run_rolling` has not run)."""
     folders = {v: Path(out_dir) / "rolling" / v for v in VARIANTS}
-    summaries = {v: _summary(f, plan.periods) for v, f in folders.items()}
+    summaries = {v: _summary(f, plan) for v, f in folders.items()}
     if any(s is None for s in summaries.values()):
         return [], {}
     failed = {v: s.get("reason", "?") for v, s in summaries.items() if s.get("status") != "ok"}
@@ -200,19 +212,21 @@ def report_lines(out_dir: Path, plan) -> tuple[list[str], dict]:
         return ["## Journal bearings against rolling bearings\n", *(
             f"- the {v} run failed: {reason}" for v, reason in failed.items()), ""], {
             "failed": failed}  # fmt: skip
-    numbers = {v: analyse(folders[v], paper_system(v, plan.viscosity)) for v in VARIANTS}
-    names = [b.name for b in paper_system("journal", plan.viscosity).bearings]
+    systems = {v: paper_system(v, plan) for v in VARIANTS}
+    numbers = {v: analyse(folders[v], systems[v]) for v in VARIANTS}
+    names = [b.name for b in systems["journal"].bearings]
     j = numbers["journal"]
     L = ["## Journal bearings against rolling bearings\n"]
     L.append(
-        f"The paper's case (700 rad/s, 200 N·m, m·e = 0.5 mm, μ = {plan.viscosity:g} Pa·s, "
+        f"The paper's case ({plan.speed_ref:g} rad/s, {plan.torque_ref:g} N·m, m·e = "
+        f"{plan.unbalance_ref * 1e3:g} mm, μ = {plan.viscosity:g} Pa·s, "
         f"{plan.periods} mesh periods, monolithic system-file runs) on its short journal "
         "bearings and on rolling bearings at the same stations (the same shafts: the bore is "
         "the journal diameter). R is the dynamic tooth-load factor; |F| p2p the bearing "
         "force peak-to-peak over the last pinion revolution; F at f_mesh the amplitude of "
         f"the bearing force vector at the mesh frequency ({j['f_mesh_hz']:.1f} Hz) over the "
-        f"last {j['analysed_periods']} mesh periods (Hann window) — the force passed to a "
-        "rigid housing at the mesh frequency.\n"
+        f"last {j['analysed_periods']} mesh periods (periodic Hann window) — the force passed "
+        "to a rigid housing at the mesh frequency.\n"
     )
     L.append("| bearings | R | bearing | \\|F\\| p2p (N) | F at f_mesh (N) | vs journal |")
     L.append("|---|---|---|---|---|---|")
@@ -226,7 +240,9 @@ def report_lines(out_dir: Path, plan) -> tuple[list[str], dict]:
     L.append("How the rolling bearings were sized (for the same loads: the journal "
              f"bearings' static loads, about {STATIC_LOAD / 1e3:.2f} kN per bearing, at the "
              "same bores):\n")  # fmt: skip
-    speeds = {70.0: 700.0, 90.0: 700.0 * 26 / 157}
+    # each bore's shaft speed (rad/s), the runs' model's (SystemModel.bearing_speed)
+    speeds = {round(b.diameter * 1e3, 6): w for b, w in
+              zip(systems["journal"].bearings, j["bearing_speed_rad_s"], strict=True)}  # fmt: skip
     for v in ("ball", "roller"):
         parts = []
         for r in sizing(v):
@@ -237,7 +253,7 @@ def report_lines(out_dir: Path, plan) -> tuple[list[str], dict]:
                 f"under {STATIC_LOAD:g} N along −y (cage angle 0) {r['loaded']} elements carry "
                 f"load, Q_max = "
                 f"{r['q_max_N']:.0f} N (Q_max Z/F_r = {r['stribeck']:.2f}); Z·f_cage = "
-                f"{rb.element_pass_frequency(speeds[r['bore_mm']]):.1f} Hz"
+                f"{rb.element_pass_frequency(speeds[round(r['bore_mm'], 6)]):.1f} Hz"
             )
         L.append(f"- **{v}**: {SIZING[v]}. " + "; ".join(parts) + ".")
     L.append("")
