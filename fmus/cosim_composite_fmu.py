@@ -16,14 +16,15 @@ Parameters: ``tolerance`` (the master's relative interface tolerance) and
 ``coupling`` (Integer: 0 newton, 1 aitken, 2 iqn-ils, 3 explicit). Outputs per
 bearing component NAME: NAME_x, NAME_y, NAME_vx, NAME_vy (journal motion),
 NAME_Fx, NAME_Fy (film force on the journal, converged), NAME_eps
-(eccentricity ratio); mesh_force, transmission_error; coupling_iterations
-(of the last Newmark step). The SSP of a system file (``cosim build --system``,
-a SystemStructure component) runs as ``cosim run`` runs it
+(eccentricity ratio; none for a rolling-element bearing, whose play may be 0);
+mesh_force, transmission_error; coupling_iterations (of the last Newmark step).
+The SSP of a system file (``cosim build --system``, a SystemStructure
+component) runs as ``cosim run`` runs it
 (:class:`cosim.composite_file.FileCoupledSystem`): NAME is then each of the
-file's bearings (a spring bearing: no NAME_eps, its force −K q − C q̇), and
-each mesh M gives M_force and M_transmission_error (a mesh named ``mesh``:
-mesh_force, transmission_error). No inputs: the structure's inputs the SSP leaves
-unconnected (today none) would become inputs.
+file's bearings (a spring or a rolling bearing: no NAME_eps; a spring's force
+is −K q − C q̇), and each mesh M gives M_force and M_transmission_error (a mesh
+named ``mesh``: mesh_force, transmission_error). No inputs: the structure's
+inputs the SSP leaves unconnected (today none) would become inputs.
 
 The FMU state (fmi2Get/SetFMUstate, serialisable) is the whole system's: the
 inner FMUs' serialised states plus the master's memory. fmi2Reset builds a
@@ -106,7 +107,7 @@ class GearTransmission(Fmi2Slave):
             for j, q in enumerate(("Fx", "Fy")):
                 ports.output(f"{name}_{q}", "N", f"{name}: film force on the journal ({q[1]})",
                              self._force_getter(b, j))  # fmt: skip
-            if interface.film is None or interface.film[b]:  # (a spring bearing: no C)
+            if interface.film is None or interface.film[b]:  # (a spring, a rolling: no C)
                 ports.output(f"{name}_eps", "1", f"{name}: eccentricity ratio |(x, y)|/C",
                              self._eps_getter(b))  # fmt: skip
         for m, (force, te) in enumerate(interface.meshes):

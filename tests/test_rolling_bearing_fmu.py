@@ -189,21 +189,30 @@ def test_master_steps_only_bearings_that_follow_their_own_time(fmu):
             inst.close()
 
 
-def test_cosimulation_forces_are_the_bearings_at_their_cage_angle_of_the_step_end(tmp_path):
-    """One mesh period of the paper's case on rolling bearings (paper_rolling.ssp):
-    every recorded force equals the physics at the recorded journal state with
-    θ_cage = ω_cage·t (the master steps the cages before each step's iterations,
-    so the implicit step sees the force at its end). A lag of one step (the cage
-    stepped after the iterations) would be off by the ripple over ω_cage·h."""
+@pytest.fixture(scope="module")
+def paper_rolling_run(tmp_path_factory) -> tuple[dict, list[dict]]:
+    """cosim run (newton) of paper_rolling.ssp, one mesh period: (summary, results.csv rows)."""
     import csv as _csv
 
     from cosim import cosimulation
     from cosim.io.ssp_pack import paper_system_path
 
-    summary = cosimulation.simulate(paper_system_path("rolling"), tmp_path, periods=1)
+    out = tmp_path_factory.mktemp("paper_rolling")
+    summary = cosimulation.simulate(paper_system_path("rolling"), out, periods=1)
+    with open(out / "results.csv", newline="") as f:
+        return summary, list(_csv.DictReader(f))
+
+
+def test_cosimulation_forces_are_the_bearings_at_their_cage_angle_of_the_step_end(
+    paper_rolling_run,
+):
+    """One mesh period of the paper's case on rolling bearings (paper_rolling.ssp):
+    every recorded force equals the physics at the recorded journal state with
+    θ_cage = ω_cage·t (the master steps the cages before each step's iterations,
+    so the implicit step sees the force at its end). A lag of one step (the cage
+    stepped after the iterations) would be off by the ripple over ω_cage·h."""
+    summary, rows = paper_rolling_run
     assert summary["status"] == "ok" and summary["bearing_stepped"] == [True] * 4
-    with open(tmp_path / "results.csv", newline="") as f:
-        rows = list(_csv.DictReader(f))
     pinion = RollingBearing(elements=10, element_diameter=15.875e-3, pitch_diameter=0.0975,
                             clearance=12e-6)  # fmt: skip
     gear = RollingBearing(elements=10, element_diameter=20.6375e-3, pitch_diameter=0.125,
@@ -225,6 +234,40 @@ def test_cosimulation_forces_are_the_bearings_at_their_cage_angle_of_the_step_en
             )
             ripple_seen = max(ripple_seen, abs(late.fy - st.fy) / scale)
     assert ripple_seen > 1e-4  # 100 x the tolerance above: it would catch a one-step lag
+
+
+def test_the_composite_of_paper_rolling_turns_the_cages_as_cosim_run(paper_rolling_run):
+    """The composite FMU's engine (CoupledSystem) on paper_rolling.ssp, 4 steps,
+    against cosim run --coupling newton on it: journals within 1e-6 of the smallest
+    play (12 um), forces within 1e-6 of their largest value over the period (a
+    frozen cage is 1e-4 of the force off after one step: the ripple the test
+    above sees). Its interface gives the rolling bearings no ε (their play may be 0)."""
+    from cosim.composite import coupled_system, open_system, system_interface
+    from cosim.io.ssp_pack import paper_system_path
+
+    _, rows = paper_rolling_run
+    spec = open_system(paper_system_path("rolling"))
+    saved = list(sys.path)  # an in-process pythonfmu FMU leaves its resources there
+    system = coupled_system(spec, "newton")
+    try:
+        for k in range(5):
+            if k:
+                system.advance(system.dt)
+            assert system.time == pytest.approx(float(rows[k]["time"]), rel=1e-12, abs=1e-15)
+            for b in range(4):
+                for j, q in enumerate("xy"):
+                    ref = float(rows[k][f"b{b + 1}_{q}"])
+                    assert abs(system.motion[b, j] - ref) < 1e-6 * 12e-6, (k, b, q)
+                    scale = max(abs(float(r[f"b{b + 1}_F{q}"])) for r in rows)
+                    assert abs(system.forces[b, j] - float(rows[k][f"b{b + 1}_F{q}"])) < (
+                        1e-6 * scale
+                    ), (k, b, q)
+        assert len(system.master.timed.instances) == 4
+        assert np.isnan(system.clearances).all()
+    finally:
+        system.close()
+        sys.path[:] = saved
+    assert system_interface(spec).film == (False,) * 4
 
 
 @pytest.mark.parametrize(

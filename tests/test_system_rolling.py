@@ -9,6 +9,7 @@ import copy
 import csv
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -376,3 +377,45 @@ def test_rolling_and_grooved_bearings_through_their_fmus_equal_the_monolithic_ru
     st = rolling_force(rb, x, y, vx, vy, math.radians(10.0) + rb.cage_speed(700.0) * t)
     assert a[-1, head.index("b2_Fy")] == pytest.approx(st.fy, rel=1e-9)
     assert mono["eps_max"][0] is None  # no eccentricity ratio for a rolling bearing
+
+
+def test_the_composite_of_a_rolling_system_file_turns_the_cages_as_cosim_run(small, tmp_path):
+    """The composite FMU's engine (FileCoupledSystem) on the SSP of the small file,
+    one mesh period (8 steps), against cosim run --coupling newton on the same SSP:
+    journals within 1e-6 of the smallest play (10 um), forces within 1e-6 of their
+    largest value. A composite that does not step the rolling bearings' cages (as
+    before) was 2e-2 of the play off in b1_x, b1_Fx 6.4 N instead of 61.2 N. Its
+    interface gives no ε to the rolling bearings (their play may be 0 or a preload),
+    one to the grooved film bearing b4."""
+    from cosim.composite import coupled_system, open_system, system_interface
+
+    ssp = system_ssp_path(small)
+    simulate_system_ssp(ssp, tmp_path / "run", coupling="newton", periods=1)
+    head, ref = _rows(tmp_path / "run")
+    names = ["b1", "b2", "b3", "b4"]
+    spec = open_system(ssp)
+    saved = list(sys.path)  # an in-process pythonfmu FMU leaves its resources there
+    system = coupled_system(spec, "newton")
+    try:
+        assert system.dt == pytest.approx(ref[1, head.index("time")], rel=1e-12)
+        for k in range(9):
+            if k:
+                system.advance(system.dt)
+            assert system.time == pytest.approx(ref[k, head.index("time")], rel=1e-12)
+            for i, name in enumerate(names):
+                for j, q in enumerate("xy"):
+                    gap = abs(system.motion[i, j] - ref[k, head.index(f"{name}_{q}")])
+                    assert gap < 1e-6 * 10e-6, (k, name, q)
+                    col = ref[:, head.index(f"{name}_F{q}")]
+                    assert abs(system.forces[i, j] - col[k]) < 1e-6 * np.max(np.abs(col)), (
+                        k, name, q,
+                    )  # fmt: skip
+        assert [inst in system.master.timed.instances for inst in system.run.bearings] == [
+            True, True, True, False,
+        ]  # fmt: skip
+        assert np.isnan(system.clearances[:3]).all() and system.clearances[3] == 110e-6
+    finally:
+        system.close()
+        sys.path[:] = saved
+    interface = system_interface(spec)
+    assert interface.bearings == tuple(names) and interface.film == (False, False, False, True)

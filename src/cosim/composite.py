@@ -31,14 +31,25 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.cosimulation import CoSimRun, Roles, identify_roles, instantiate
+from cosim.cosimulation import (
+    PLAIN_FLAG,
+    CoSimRun,
+    Roles,
+    bearing_setup,
+    identify_roles,
+    instantiate,
+)
 from cosim.errors import CosimError, InputError
 from cosim.io.ssp import load_system
-from cosim.master.convergence import PeriodicPredictor, velocity_scales
+from cosim.master.convergence import PeriodicPredictor
 from cosim.master.coupling import make_coupling
 from cosim.master.fmu_components import FMUInstance, FMUStructure
-from cosim.master.jacobian import bearing_component
-from cosim.master.master import CoSimulation, coupled_static_equilibrium, evaluate_bearings
+from cosim.master.master import (
+    CoSimulation,
+    TimedBearings,
+    coupled_static_equilibrium,
+    evaluate_bearings,
+)
 from cosim.stepping import STEP_MATCH, communication_sub_steps
 
 #: the SSP archive's name in the composite FMU's resources
@@ -57,7 +68,8 @@ class SystemInterface:
             file's bearing names).
         structure: the structure component's name.
         meshes: per mesh, the names of its force (N) and transmission error (m).
-        film: per bearing, whether it has a clearance (an ``_eps`` output); None: all.
+        film: per bearing, whether it has a film clearance (an ``_eps`` output; a
+            spring or rolling-element bearing has none); None: all.
     """
 
     bearings: tuple[str, ...]
@@ -80,7 +92,20 @@ def system_interface(spec) -> SystemInterface:
 
         return file_interface(spec)
     roles = identify_roles(spec)
-    return SystemInterface(roles.bearings, roles.structure)
+    film = tuple(_is_plain(spec.components[name]) for name in roles.bearings)
+    return SystemInterface(roles.bearings, roles.structure, film=film)
+
+
+def _is_plain(component) -> bool:
+    """Whether an SSP's bearing component is a plain journal bearing (a film
+    clearance, hence ε): its ``plain_bearing`` value (the SSP's, else the FMU's
+    start; a rolling-element bearing's is false), plain without one."""
+    value = component.parameters.get(PLAIN_FLAG)
+    if value is None:
+        var = next((v for v in component.model_description.modelVariables
+                    if v.name == PLAIN_FLAG), None)  # fmt: skip
+        value = True if var is None or var.start is None else var.start
+    return str(value).strip().lower() not in ("false", "0", "0.0")
 
 
 @lru_cache(maxsize=1)
@@ -218,13 +243,7 @@ class CoupledSystem:
         steps_per_period = int(get("steps_per_mesh_period"))
         z1 = int(get("teeth_pinion"))
         self.dt = 2 * np.pi / (abs(run.speeds[0]) * z1) / steps_per_period
-        start = structure.interface_outputs()
-        start[:, 2:] = 0.0
-        scales = velocity_scales(run.clearances, run.speeds, self.dt)
-        bearings = [
-            bearing_component(inst, ports, run.clearances[b], scales[b], start[b])[0]
-            for b, (inst, ports) in enumerate(zip(run.bearings, run.ports, strict=True))
-        ]
+        bearings, _, timed = bearing_setup(run, structure, self.dt)
         predictor = PeriodicPredictor(steps_per_period) if algo.iterative else None
         if run.params.get("equilibrium_from_inputs"):
             forces = coupled_static_equilibrium(structure, bearings, run.clearances).forces
@@ -233,9 +252,14 @@ class CoupledSystem:
             forces = evaluate_bearings(bearings, structure.interface_outputs())[:, :2]
         self.structure, self.bearings = structure, bearings
         self.master = CoSimulation(
-            structure, bearings, algo, run.clearances, run.speeds, tolerance, predictor=predictor
-        )
-        self.clearances = run.clearances
+            structure, bearings, algo, run.clearances, run.speeds, tolerance, predictor=predictor,
+            timed=TimedBearings(timed),
+        )  # fmt: skip
+        # ε's clearance: NaN for a rolling bearing (its play may be 0: no ε output)
+        self.clearances = np.where(
+            [inst.value(PLAIN_FLAG) if PLAIN_FLAG in inst.variables else True
+             for inst in run.bearings], run.clearances, np.nan,
+        )  # fmt: skip
         self.time = 0.0
         self.iterations = 0
         self._accept(forces)

@@ -3,13 +3,16 @@
 The SSP of a system file has one SystemStructure component (the file in its
 resources) and one bearing FMU per film bearing; ``cosim run`` runs it with
 :func:`cosim.system_cosim.simulate_system_ssp`. :class:`FileCoupledSystem`
-starts it the same way — the structure's start values from the SSP, each film
-bearing's component, ports and omega found from the connections
-(:func:`cosim.system_cosim.bearing_roles`), the bearing FMUs' start values as
-that function sets them, the run from the structure FMU's own static state,
-the periodic predictor for one mesh only — and advances it with the same
-master (:class:`cosim.master.master.CoSimulation`) by communication steps, as
-:class:`cosim.composite.CoupledSystem` does for the paper's SSPs.
+starts it with that function's own set-up code —
+:func:`cosim.system_cosim.instantiate_system` (the FMUs and their start
+values: each bearing's omega from the structure's ``<name>_omega``) and
+:func:`cosim.system_cosim.system_setup` (the bearing components, their
+convergence scales, the bearing FMUs the master steps — a rolling bearing's
+cage — the spring forces, the master with the periodic predictor for one mesh
+only), the run from the structure FMU's own static state — and advances it
+with the same master (:class:`cosim.master.master.CoSimulation`) by
+communication steps, as :class:`cosim.composite.CoupledSystem` does for the
+paper's SSPs.
 
 Outputs: every bearing of the file (spring bearings included, their force
 −K q − C q̇ from the file as in results.csv) and every mesh (force,
@@ -25,16 +28,18 @@ import numpy as np
 
 from cosim.composite import CoupledSystem, SystemInterface
 from cosim.errors import InputError
-from cosim.fmi.system_file import film_bearings, mesh_output_names, with_parameters
-from cosim.master.convergence import PeriodicPredictor, velocity_scales
+from cosim.fmi.system_file import mesh_output_names, with_parameters
 from cosim.master.coupling import make_coupling
 from cosim.master.fmu_components import FMUInstance
-from cosim.master.jacobian import bearing_component
-from cosim.master.master import CoSimulation, evaluate_bearings
-from cosim.system_cosim import SystemFMUStructure, _structure_component, bearing_roles, system_of
-
-#: the structure parameters that override the file (as simulate_system_ssp applies them)
-_FILE_PARAMETERS = ("speed", "torque", "damping_ratio", "steps_per_mesh_period", "gravity")
+from cosim.master.master import evaluate_bearings
+from cosim.system_cosim import (
+    FILE_PARAMETERS,
+    _structure_component,
+    bearing_roles,
+    instantiate_system,
+    system_of,
+    system_setup,
+)
 
 
 @dataclass
@@ -55,20 +60,25 @@ def _described(spec):
     structure = _structure_component(spec)
     _, system = system_of(spec, structure)
     sparams = dict(spec.components[structure].parameters)
-    values = {k: v for k, v in sparams.items() if k in _FILE_PARAMETERS}
+    values = {k: v for k, v in sparams.items() if k in FILE_PARAMETERS}
     return structure, with_parameters(system, values), sparams
+
+
+def _has_clearance(bearing) -> bool:
+    """Whether a bearing of a file has a film clearance C (hence ε = |q|/C): not a
+    spring, not a rolling bearing (its play may be 0 or a preload)."""
+    return bearing.model != "spring" and bearing.rolling is None
 
 
 def file_interface(spec) -> SystemInterface:
     """The composite's interface of a system SSP: every bearing of the file (a
     clearance, hence ε, for the film bearings only) and every mesh."""
     structure, system, _ = _described(spec)
-    film = set(film_bearings(system))
     return SystemInterface(
         bearings=tuple(b.name for b in system.bearings),
         structure=structure,
         meshes=tuple((force, te) for force, te, _ in mesh_output_names(system)),
-        film=tuple(b in film for b in range(len(system.bearings))),
+        film=tuple(_has_clearance(b) for b in system.bearings),
     )
 
 
@@ -85,7 +95,7 @@ class FileCoupledSystem(CoupledSystem):
     As :class:`cosim.composite.CoupledSystem`; here ``motion`` is (N, 4) and
     ``forces`` (N, 2) for the file's N bearings (springs included), ``mesh_force``
     and ``transmission_error`` (M,) for its M meshes, ``clearances`` (N,) NaN for
-    a spring bearing.
+    a spring or a rolling bearing (no ε).
     """
 
     def __init__(self, spec, coupling: str = "newton", tolerance: float = 1e-9) -> None:
@@ -97,29 +107,8 @@ class FileCoupledSystem(CoupledSystem):
         structure_name, system, sparams = _described(spec)
         roles = bearing_roles(spec, structure_name, system)
         model = SystemModel(system)
-        film = film_bearings(system)
-        instances: list[FMUInstance] = []
-        try:
-            # the start values as cosim.system_cosim.simulate_system_ssp sets them
-            sinst = FMUInstance(spec.components[structure_name].fmu, structure_name, sparams)
-            instances.append(sinst)
-            for (comp, _, omega), b in zip(roles, film, strict=True):
-                params = dict(spec.components[comp].parameters)
-                variables = {v.name for v in spec.components[comp].model_description.modelVariables}
-                if omega is not None:
-                    params[omega] = float(sinst.value(f"{system.bearings[b].name}_omega"))
-                elif "omega" in variables:
-                    params["omega"] = float(model.bearing_speed(b))
-                if "static_load_x" in variables:
-                    load = model.static.loads[b]
-                    params["static_load_x"] = float(load[0])
-                    params["static_load_y"] = float(load[1])
-                params = {k: v for k, v in params.items() if k in variables}
-                instances.append(FMUInstance(spec.components[comp].fmu, comp, params))
-        except BaseException:
-            for inst in instances:
-                inst.close()
-            raise
+        # the FMUs and their start values as cosim run sets them (simulate_system_ssp)
+        instances = instantiate_system(spec, structure_name, system, sparams, model, roles)
         self.run = _FileRun(instances[0], instances[1:])
         try:
             self._start_file(model, system, roles, algo, tolerance)
@@ -128,36 +117,16 @@ class FileCoupledSystem(CoupledSystem):
             raise
 
     def _start_file(self, model, system, roles, algo, tolerance: float) -> None:
-        """As :func:`cosim.system_cosim._run` starts a run."""
-        structure = SystemFMUStructure(self.run.structure, system)
-        film = structure.film
-        clearances = np.array([system.bearings[b].clearance for b in film])
-        speeds = np.array([model.bearing_speed(b) for b in film])
+        """As :func:`cosim.system_cosim._run` starts a run (the same set-up code)."""
         self.dt = model.time_step
-        start = structure.interface_outputs()
-        start[:, 2:] = 0.0
-        scales = velocity_scales(clearances, speeds, self.dt)
-        bearings = [
-            bearing_component(inst, ports, clearances[k], scales[k], start[k])[0]
-            for k, (inst, (_, ports, _)) in enumerate(zip(self.run.bearings, roles, strict=True))
-        ]
-        forces = evaluate_bearings(bearings, structure.interface_outputs())[:, :2]
-        periodic = algo.iterative and len(system.meshes) == 1
-        predictor = PeriodicPredictor(model.steps_per_mesh_period) if periodic else None
-        self.structure, self.bearings = structure, bearings
-        self.master = CoSimulation(
-            structure, bearings, algo, clearances, speeds, tolerance, predictor=predictor
+        setup = system_setup(model, system, self.run.structure, self.run.bearings, roles, self.dt)
+        self.structure, self.bearings, self._setup = setup.structure, setup.bearings, setup
+        forces = evaluate_bearings(self.bearings, self.structure.interface_outputs())[:, :2]
+        self.master = setup.master(algo, tolerance, model.steps_per_mesh_period)
+        # ε's clearance: NaN for a spring and a rolling bearing (no ε output)
+        self.clearances = np.array(
+            [b.clearance if _has_clearance(b) else np.nan for b in system.bearings], float
         )
-        self._film = np.array(film, dtype=int)
-        self._springs = [i for i, b in enumerate(system.bearings) if b.model == "spring"]
-        self._k_spring = np.array(
-            [system.bearings[i].stiffness for i in self._springs], float
-        ).reshape(-1, 2, 2)
-        self._c_spring = np.array(
-            [system.bearings[i].damping for i in self._springs], float
-        ).reshape(-1, 2, 2)
-        self.clearances = np.full(len(system.bearings), np.nan)
-        self.clearances[self._film] = clearances
         self.time = 0.0
         self.iterations = 0
         self._accept(forces)
@@ -167,14 +136,7 @@ class FileCoupledSystem(CoupledSystem):
         forces, the springs' −K q − C q̇ at the structure's motion."""
         self.motion = self.structure.all_motion()
         self.mesh_force, self.transmission_error = self.structure.monitors()
-        forces = np.zeros((len(self.motion), 2))
-        forces[self._film] = film_forces
-        if self._springs:
-            q, v = self.motion[self._springs, :2], self.motion[self._springs, 2:]
-            forces[self._springs] = -np.einsum("bij,bj->bi", self._k_spring, q) - np.einsum(
-                "bij,bj->bi", self._c_spring, v
-            )
-        self.forces = forces
+        self.forces = self._setup.bearing_forces(self.motion, film_forces)
 
 
 __all__ = ["FileCoupledSystem", "file_interface", "file_time_step"]

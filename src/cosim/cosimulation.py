@@ -633,19 +633,7 @@ def _run(
         omegas = [f"b{b}_omega" for b in range(1, len(run.bearings) + 1)]
         drive = _DriveLink(run.structure, omegas, run.bearings)
     _check_experiment(spec, h, speed_overridden)
-    # Each bearing's Jacobian source, from what its FMU offers (decided at the
-    # structure's own static journal positions, at rest)
-    start = structure.interface_outputs()
-    start[:, 2:] = 0.0
-    bearings, jacobians = [], []
-    scales = velocity_scales(run.clearances, run.speeds, h)
-    timed = []  # bearings whose force follows their own time (a rolling bearing's cage)
-    for b, (inst, ports) in enumerate(zip(run.bearings, run.ports, strict=True)):
-        comp, note = bearing_component(inst, ports, run.clearances[b], scales[b], start[b])
-        bearings.append(comp)
-        jacobians.append(note + comp.source)
-        if follows_its_own_time(inst, inst.refs(ports.motion), inst.refs(ports.force), start[b], h):
-            timed.append(inst)
+    bearings, jacobians, timed = bearing_setup(run, structure, h)
     predictor = PeriodicPredictor(steps_per_period) if algo.iterative else None
     recorder = RunRecorder(
         out_dir, steps, revolution, run.clearances, get("static_mesh_force_max"),
@@ -774,3 +762,24 @@ class _DriveLink:
         for target, omega in zip(self.targets, omegas, strict=True):
             if target is not None:
                 target[0].set(target[1], [float(omega)])
+
+
+def bearing_setup(run: CoSimRun, structure: FMUStructure, h: float) -> tuple[list, list, list]:
+    """The master's bearing components of a run, each one's Jacobian source (from
+    what its FMU offers, decided at the structure's own static journal positions,
+    at rest) and the bearing FMUs whose force follows their own time (a rolling
+    bearing's cage: the master steps them, :class:`~cosim.master.master.TimedBearings`);
+    ``h`` the Newmark step (s). Used by ``cosim run`` and the composite FMU
+    (:class:`cosim.composite.CoupledSystem`)."""
+    start = structure.interface_outputs()
+    start[:, 2:] = 0.0
+    bearings, jacobians = [], []
+    scales = velocity_scales(run.clearances, run.speeds, h)
+    timed = []  # bearings whose force follows their own time (a rolling bearing's cage)
+    for b, (inst, ports) in enumerate(zip(run.bearings, run.ports, strict=True)):
+        comp, note = bearing_component(inst, ports, run.clearances[b], scales[b], start[b])
+        bearings.append(comp)
+        jacobians.append(note + comp.source)
+        if follows_its_own_time(inst, inst.refs(ports.motion), inst.refs(ports.force), start[b], h):
+            timed.append(inst)
+    return bearings, jacobians, timed

@@ -24,6 +24,7 @@ import hashlib
 import os
 import time
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -202,29 +203,12 @@ def simulate_system_ssp(
                 raise InputError(f"{key} = {value!r} is out of range: must be > 0")
             sparams[key] = value
     roles = bearing_roles(spec, structure_name, system)
-    system = with_parameters(system, {k: v for k, v in sparams.items() if k in
-                                      ("speed", "torque", "damping_ratio",
-                                       "steps_per_mesh_period", "gravity")})  # fmt: skip
+    system = with_parameters(system, {k: v for k, v in sparams.items() if k in FILE_PARAMETERS})
     model = SystemModel(system)  # the master's scales, names and the recorder's figures
-    film = film_bearings(system)
-    instances = []
+    instances = instantiate_system(spec, structure_name, system, sparams, model, roles)
     try:
-        sinst = FMUInstance(spec.components[structure_name].fmu, structure_name, sparams)
-        instances.append(sinst)
-        for (comp, _, omega), b in zip(roles, film, strict=True):
-            params = dict(spec.components[comp].parameters)
-            variables = {v.name for v in spec.components[comp].model_description.modelVariables}
-            if omega is not None:
-                params[omega] = float(sinst.value(f"{system.bearings[b].name}_omega"))
-            elif "omega" in variables:
-                params["omega"] = float(model.bearing_speed(b))
-            if "static_load_x" in variables:
-                load = model.static.loads[b]
-                params["static_load_x"], params["static_load_y"] = float(load[0]), float(load[1])
-            params = {k: v for k, v in params.items() if k in variables}
-            instances.append(FMUInstance(spec.components[comp].fmu, comp, params))
-        return _run(model, system, spec, sinst, instances[1:], roles, algo, out_dir, periods,
-                    tolerance, speed_profile)  # fmt: skip
+        return _run(model, system, spec, instances[0], instances[1:], roles, algo, out_dir,
+                    periods, tolerance, speed_profile)  # fmt: skip
     finally:
         for inst in instances:
             inst.close()
@@ -233,24 +217,11 @@ def simulate_system_ssp(
 def _run(
     model, system, spec, sinst, binst, roles, algo, out_dir, periods, tolerance, profile=None
 ) -> dict:
-    structure = SystemFMUStructure(sinst, system)
-    film = structure.film
-    # convergence scales: a film's clearance, a rolling bearing's play or deflection
-    clearances = np.array([model.bearing_length_scale(b) for b in film])
-    speeds = np.array([model.bearing_speed(b) for b in film])
     spp = model.steps_per_mesh_period
     h = model.time_step
-    start = structure.interface_outputs()
-    start[:, 2:] = 0.0
-    scales = velocity_scales(clearances, speeds, h)
-    bearings, jacobians = [], []
-    timed = []  # bearings whose force follows their own time (a rolling bearing's cage)
-    for k, (inst, (_, ports, _)) in enumerate(zip(binst, roles, strict=True)):
-        comp, note = bearing_component(inst, ports, clearances[k], scales[k], start[k])
-        bearings.append(comp)
-        jacobians.append(note + comp.source)
-        if follows_its_own_time(inst, inst.refs(ports.motion), inst.refs(ports.force), start[k], h):
-            timed.append(inst)
+    setup = system_setup(model, system, sinst, binst, roles, h)
+    structure, film, bearings = setup.structure, setup.film, setup.bearings
+    jacobians, timed = setup.jacobians, setup.timed
     steps, revolution, all_c = system_run_layout(model, system, periods)
     drive = None
     if profile is not None:  # a run-up: the master drives speed_in and the bearings' omega
@@ -267,19 +238,10 @@ def _run(
         mount_ground=[(*m.stiffness, *m.damping) for m in system.mounts],
         drive=profile is not None,
     )  # fmt: skip
-    springs = [i for i, b in enumerate(system.bearings) if b.model == "spring"]
-    k_spring = np.array([system.bearings[i].stiffness for i in springs], float).reshape(-1, 2, 2)
-    c_spring = np.array([system.bearings[i].damping for i in springs], float).reshape(-1, 2, 2)
 
     def record(t, film_forces, iterations, speed=None) -> None:
         motion = structure.all_motion()
-        forces = np.zeros((structure.n_bearings, 2))
-        forces[film] = film_forces
-        if springs:
-            q, v = motion[springs, :2], motion[springs, 2:]
-            forces[springs] = -np.einsum("bij,bj->bi", k_spring, q) - np.einsum(
-                "bij,bj->bi", c_spring, v
-            )
+        forces = setup.bearing_forces(motion, film_forces)
         mesh_force, te = structure.monitors()
         recorder.record(t, motion[:, :2], motion[:, 2:], forces, mesh_force, te, iterations,
                         *structure.mount_motion(), drive_speed=speed)  # fmt: skip
@@ -303,13 +265,7 @@ def _run(
 
         extra.update(profile_summary(profile, h, steps))
         extra["bearing_omega_driven"] = drive.driven
-    # One mesh: the motion repeats with the mesh period, the periodic predictor's
-    # guess. Several: it does not (stage periods are incommensurate); the default
-    # extrapolation takes fewer iterations (the example: 2.68 instead of 3.06 a step).
-    periodic = algo.iterative and len(system.meshes) == 1
-    predictor = PeriodicPredictor(spp) if periodic else None
-    master = CoSimulation(structure, bearings, algo, clearances, speeds, tolerance,
-                          predictor=predictor, timed=TimedBearings(timed))  # fmt: skip
+    master = setup.master(algo, tolerance, spp)
     extra["bearing_stepped"] = [inst in timed for inst in binst]
     t0 = time.perf_counter()
     t = 0.0
@@ -338,6 +294,128 @@ def _run(
     return recorder.summary(**extra)
 
 
+#: the structure parameters whose SSP (or run) values override the file's
+FILE_PARAMETERS = ("speed", "torque", "damping_ratio", "steps_per_mesh_period", "gravity")
+
+
+def instantiate_system(spec, structure_name: str, system, sparams: dict, model, roles) -> list:
+    """A system SSP's FMUs with their start values: the structure (``sparams``) first,
+    then per film bearing (file order) its component with the SSP's values, its
+    ``omega`` from the structure's ``<name>_omega`` where connected (else the
+    model's shaft speed, rad/s) and its ``static_load_x``/``_y`` (N) from the
+    structure's static state where it has them. Used by ``cosim run``
+    (:func:`simulate_system_ssp`) and the composite FMU
+    (:class:`cosim.composite_file.FileCoupledSystem`). On failure the instances
+    made so far are closed."""
+    film = film_bearings(system)
+    instances: list[FMUInstance] = []
+    try:
+        sinst = FMUInstance(spec.components[structure_name].fmu, structure_name, sparams)
+        instances.append(sinst)
+        for (comp, _, omega), b in zip(roles, film, strict=True):
+            params = dict(spec.components[comp].parameters)
+            variables = {v.name for v in spec.components[comp].model_description.modelVariables}
+            if omega is not None:
+                params[omega] = float(sinst.value(f"{system.bearings[b].name}_omega"))
+            elif "omega" in variables:
+                params["omega"] = float(model.bearing_speed(b))
+            if "static_load_x" in variables:
+                load = model.static.loads[b]
+                params["static_load_x"], params["static_load_y"] = float(load[0]), float(load[1])
+            params = {k: v for k, v in params.items() if k in variables}
+            instances.append(FMUInstance(spec.components[comp].fmu, comp, params))
+    except BaseException:
+        for inst in instances:
+            inst.close()
+        raise
+    return instances
+
+
+@dataclass
+class SystemSetup:
+    """The master's side of a started system SSP (:func:`system_setup`).
+
+    Attributes:
+        structure: the structure FMU as a master component.
+        film: the indices (in the file) of the bearings with a bearing FMU.
+        clearances: per such bearing its convergence length scale (m,
+            ``SystemModel.bearing_length_scale``: a film's clearance, a rolling
+            bearing's play or static deflection, as its play may be 0 or a preload).
+        speeds: their shafts' speeds (rad/s).
+        bearings: the master's bearing components.
+        jacobians: each one's Jacobian source (summary).
+        timed: the bearing FMUs the master steps (a rolling bearing's cage,
+            :func:`~cosim.master.master.follows_its_own_time`).
+        n_meshes: the number of meshes.
+        springs, k_spring, c_spring: the spring bearings' indices, K (N/m) and
+            C (N s/m), (S, 2, 2).
+    """
+
+    structure: SystemFMUStructure
+    film: list[int]
+    clearances: np.ndarray
+    speeds: np.ndarray
+    bearings: list
+    jacobians: list[str]
+    timed: list
+    n_meshes: int
+    springs: list[int]
+    k_spring: np.ndarray
+    c_spring: np.ndarray
+
+    def bearing_forces(self, motion: np.ndarray, film_forces: np.ndarray) -> np.ndarray:
+        """Every bearing's force (N, 2) N as results.csv has it: the film bearings'
+        ``film_forces``, the springs' −K q − C q̇ at ``motion`` (N, 4) m, m/s."""
+        forces = np.zeros((len(motion), 2))
+        forces[self.film] = film_forces
+        if self.springs:
+            q, v = motion[self.springs, :2], motion[self.springs, 2:]
+            forces[self.springs] = -np.einsum("bij,bj->bi", self.k_spring, q) - np.einsum(
+                "bij,bj->bi", self.c_spring, v
+            )
+        return forces
+
+    def master(self, algo, tolerance: float, steps_per_period: int) -> CoSimulation:
+        """The master of the run. One mesh: the motion repeats with the mesh period,
+        the periodic predictor's guess. Several: it does not (stage periods are
+        incommensurate); the default extrapolation takes fewer iterations (the
+        example: 2.68 instead of 3.06 a step)."""
+        periodic = algo.iterative and self.n_meshes == 1
+        predictor = PeriodicPredictor(steps_per_period) if periodic else None
+        return CoSimulation(
+            self.structure, self.bearings, algo, self.clearances, self.speeds, tolerance,
+            predictor=predictor, timed=TimedBearings(self.timed),
+        )  # fmt: skip
+
+
+def system_setup(model, system, sinst, binst, roles, h: float) -> SystemSetup:
+    """The structure component, the bearing components (Jacobian sources decided at
+    the structure's static journal positions, at rest), their scales and the
+    bearings the master steps, of the instances of :func:`instantiate_system`;
+    ``h`` the Newmark step (s)."""
+    structure = SystemFMUStructure(sinst, system)
+    film = structure.film
+    # convergence scales: a film's clearance, a rolling bearing's play or deflection
+    clearances = np.array([model.bearing_length_scale(b) for b in film])
+    speeds = np.array([model.bearing_speed(b) for b in film])
+    start = structure.interface_outputs()
+    start[:, 2:] = 0.0
+    scales = velocity_scales(clearances, speeds, h)
+    bearings, jacobians = [], []
+    timed = []  # bearings whose force follows their own time (a rolling bearing's cage)
+    for k, (inst, (_, ports, _)) in enumerate(zip(binst, roles, strict=True)):
+        comp, note = bearing_component(inst, ports, clearances[k], scales[k], start[k])
+        bearings.append(comp)
+        jacobians.append(note + comp.source)
+        if follows_its_own_time(inst, inst.refs(ports.motion), inst.refs(ports.force), start[k], h):
+            timed.append(inst)
+    springs = [i for i, b in enumerate(system.bearings) if b.model == "spring"]
+    k_spring = np.array([system.bearings[i].stiffness for i in springs], float).reshape(-1, 2, 2)
+    c_spring = np.array([system.bearings[i].damping for i in springs], float).reshape(-1, 2, 2)
+    return SystemSetup(structure, film, clearances, speeds, bearings, jacobians, timed,
+                       len(system.meshes), springs, k_spring, c_spring)  # fmt: skip
+
+
 def system_ssp_path(system_file: Path | str) -> Path:
     """The SSP of a system file, built once per content (and project source) into
     ``$COSIM_CACHE/systems/<name>-<digest>/<name>.ssp`` (default ``~/.cache/cosim``)."""
@@ -358,4 +436,13 @@ def system_ssp_path(system_file: Path | str) -> Path:
     return out
 
 
-__all__ = ["SystemFMUStructure", "is_system_ssp", "simulate_system_ssp", "system_ssp_path"]
+__all__ = [
+    "FILE_PARAMETERS",
+    "SystemFMUStructure",
+    "SystemSetup",
+    "instantiate_system",
+    "is_system_ssp",
+    "simulate_system_ssp",
+    "system_setup",
+    "system_ssp_path",
+]
