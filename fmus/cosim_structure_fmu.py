@@ -310,13 +310,13 @@ class GearShaftStructure(Fmi2Slave):
         return self._stepper
 
     def _linearisation(self) -> BearingLinearisation:
-        u = self._u.copy()  # the step may keep it: a copy, then views of it
-        return BearingLinearisation(
-            force=u[:, 0:2],
-            stiffness=u[:, 2:6].reshape(N_BEARINGS, 2, 2),
-            damping=u[:, 6:10].reshape(N_BEARINGS, 2, 2),
-            position=u[:, 10:12],
-            velocity=u[:, 12:14],
+        u, take = self._u, np.ascontiguousarray  # copies (the step may keep them), as
+        return BearingLinearisation(  # the compiled step takes them: no conversion there
+            force=take(u[:, 0:2]),
+            stiffness=take(u[:, 2:6]).reshape(N_BEARINGS, 2, 2),
+            damping=take(u[:, 6:10]).reshape(N_BEARINGS, 2, 2),
+            position=take(u[:, 10:12]),
+            velocity=take(u[:, 12:14]),
         )
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None) -> None:
@@ -364,7 +364,9 @@ class GearShaftStructure(Fmi2Slave):
         if count == 0:  # a remainder step: the time moves on, the state stays
             stepper.state = replace(stepper.state, time=stepper.state.time + step_size)
             return True
-        start = stepper.get_state()
+        # A step replaces the state and outputs, never changes them in place: the
+        # objects themselves are the state to go back to (no copies on the hot path).
+        start = (stepper.state, stepper.outputs)
         bearings = self._linearisation()
         try:
             for _ in range(count):
@@ -383,8 +385,10 @@ class GearShaftStructure(Fmi2Slave):
             "par": self._par,
             "u": self._u.copy(),
             "set": self._set if self._set is self._all_set else self._set.copy(),
-            "stepper": None if self._stepper is None else self._stepper.get_state(),
-        }
+            # (state and outputs are replaced by a step, never changed: kept as they are)
+            "stepper": None if self._stepper is None else (self._stepper.state,
+                                                           self._stepper.outputs),
+        }  # fmt: skip
 
     def _set_fmu_state(self, state: dict) -> None:
         if (state["par"] is not self._par and state["par"] != self._par) or self._model is None:
@@ -400,7 +404,7 @@ class GearShaftStructure(Fmi2Slave):
         else:
             if self._stepper is None:
                 self._stepper = StructureStepper(self._model)
-            self._stepper.set_state(state["stepper"])
+            self._stepper.state, self._stepper.outputs = state["stepper"]
 
     get_real = get_real
     set_real = set_real

@@ -301,7 +301,9 @@ class SystemStructure(Fmi2Slave):
         if count == 0:  # a remainder step: the time moves on, the state stays
             stepper.state = replace(stepper.state, time=stepper.state.time + step_size)
             return True
-        start = stepper.get_state()
+        # A step replaces the state and outputs, never changes them in place: the
+        # objects themselves are the state to go back to (no copies on the hot path).
+        start = (stepper.state, stepper.outputs)
         bearings = self._linearisation()
         try:
             for _ in range(count):
@@ -320,8 +322,10 @@ class SystemStructure(Fmi2Slave):
             "par": self._par,
             "u": self._u.copy(),
             "set": self._set.copy(),
-            "stepper": None if self._stepper is None else self._stepper.get_state(),
-        }
+            # (state and outputs are replaced by a step, never changed: kept as they are)
+            "stepper": None if self._stepper is None else (self._stepper.state,
+                                                           self._stepper.outputs),
+        }  # fmt: skip
 
     def _set_fmu_state(self, state: dict) -> None:
         if state["par"] != self._par or self._model is None:
@@ -334,7 +338,7 @@ class SystemStructure(Fmi2Slave):
             self._stepper = None
         else:
             self._started()
-            self._stepper.set_state(state["stepper"])
+            self._stepper.state, self._stepper.outputs = state["stepper"]
 
     get_real = get_real
     set_real = set_real

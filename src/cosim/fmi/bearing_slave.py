@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from abc import abstractmethod
 from collections.abc import Callable
+from math import isfinite
 
 from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Status
@@ -297,8 +298,10 @@ class FilmBearingSlave(BearingSlave):
             self._out = [math.nan] * len(BEARING_OUTPUTS)
             return self._out
         try:
-            bad = non_finite_inputs(self.instance_name, x=x, y=y, vx=vx, vy=vy, omega=omega)
-            if bad:
+            if not (
+                isfinite(x) and isfinite(y) and isfinite(vx) and isfinite(vy) and isfinite(omega)
+            ):  # (the message only when one is not)
+                bad = non_finite_inputs(self.instance_name, x=x, y=y, vx=vx, vy=vy, omega=omega)
                 return self._nan_outputs(bad, self._journal_bearing(), x, y, vx, vy)
             film = self._film(x, y, vx, vy, omega)
         except BearingContactError as err:

@@ -203,9 +203,10 @@ class Ports:
         self.array_indices = {refs[n]: i for n, i in indices.items()}
         self.array_store = store
 
-    def get_plan(self, vrs: list[int]) -> list[int] | None:
-        """Block positions of ``vrs`` if all are block outputs, else None (cached)."""
-        return _plan(self._get_plans, vrs, self.block_positions, list)
+    def get_plan(self, vrs: list[int]) -> list[int] | slice | None:
+        """Block positions of ``vrs`` if all are block outputs, else None (cached): a
+        slice when they are consecutive positions in order (one list slice to read)."""
+        return _plan(self._get_plans, vrs, self.block_positions, _positions)
 
     def set_plan(self, vrs: list[int]) -> np.ndarray | tuple[int, ...] | None:
         """Flat array indices of ``vrs`` if all are array inputs, else None (cached):
@@ -214,6 +215,13 @@ class Ports:
             self._set_plans, vrs, self.array_indices,
             lambda idx: tuple(idx) if len(idx) <= 8 else np.array(idx),
         )  # fmt: skip
+
+
+def _positions(idx: list[int]) -> list[int] | slice:
+    """``idx``, or the slice it spans when it is a run of consecutive positions."""
+    if idx and idx == list(range(idx[0], idx[0] + len(idx))):
+        return slice(idx[0], idx[0] + len(idx))
+    return idx
 
 
 def _plan(cache: dict, vrs: list[int], index: dict[int, int], make):
@@ -239,6 +247,8 @@ def get_real(slave, vrs: list[int]) -> list[float]:
     plan = ports.get_plan(vrs) if ports.block_values is not None else None
     if plan is not None:
         values = ports.block_values()
+        if plan.__class__ is slice:
+            return values[plan]  # (a new list: the slave's own stays as it is)
         return [values[i] for i in plan]
     getters = ports.real_getters
     try:

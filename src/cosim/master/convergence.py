@@ -42,14 +42,16 @@ class ScaledCriterion:
 
 
 @njit
-def _residual_displacements(evals, u, u_out, evals_out, clearances, h, out) -> None:
+def _residual_displacements(evals, u, u_out, evals_out, clearances, h, out) -> float:
     """Per bearing, into out (2, 4): row 0 |F_b(u_out) − F_lin,b(u_out)| /
     (‖K_b + (2/h) C_b‖_F · C_b); row 1 that residual force over the force
     change the linearisation predicted, |F_lin,b(u_out) − F_b(u)| (compiled).
 
     F_lin = F − K Δq − C Δv is the linearised force the structure used, from
-    the evaluations (4, 10) at u (4, 4); evals_out are those at u_out.
+    the evaluations (4, 10) at u (4, 4); evals_out are those at u_out. Returns
+    the largest of row 0.
     """
+    largest = -math.inf
     for b in range(evals.shape[0]):
         dx, dy = u_out[b, 0] - u[b, 0], u_out[b, 1] - u[b, 1]
         dvx, dvy = u_out[b, 2] - u[b, 2], u_out[b, 3] - u[b, 3]
@@ -65,6 +67,10 @@ def _residual_displacements(evals, u, u_out, evals_out, clearances, h, out) -> N
         out[0, b] = force / (dyn * clearances[b])
         predicted = math.hypot(dfx, dfy)
         out[1, b] = force / predicted if predicted > 0.0 else math.inf
+        r = out[0, b]
+        if r > largest or r != r:  # (a NaN stays, as in numpy's max)
+            largest = r
+    return largest
 
 
 class ResidualCriterion:
@@ -95,8 +101,9 @@ class ResidualCriterion:
         Args: evaluations (4, 10) at u and at u_out (4, 4), the step h (s).
         Also fills :attr:`per_bearing`.
         """
-        _residual_displacements(evals, u, u_out, evals_out, self.clearances, h, self.per_bearing)
-        return float(self.per_bearing[0].max())
+        return _residual_displacements(
+            evals, u, u_out, evals_out, self.clearances, h, self.per_bearing
+        )
 
 
 class QuadraticConvergence:
@@ -196,6 +203,20 @@ class PeriodicPredictor(Predictor):
             return super().predict(dt)
         if len(h) < 2 * t + 2:
             return h[-t] + 2 * (h[-1] - h[-1 - t]) - (h[-2] - h[-2 - t])
-        s_n = h[-1] - 2 * h[-1 - t] + h[-1 - 2 * t]
-        s_m = h[-2] - 2 * h[-2 - t] + h[-2 - 2 * t]
-        return 2 * h[-t] - h[-2 * t] + 2 * s_n - s_m
+        return _two_periods(h[-1], h[-2], h[-t], h[-1 - t], h[-2 - t],
+                            h[-2 * t], h[-1 - 2 * t], h[-2 - 2 * t])  # fmt: skip
+
+
+@njit
+def _two_periods(u_1, u_2, p_0, p_1, p_2, q_0, q_1, q_2):
+    """2 p_0 − q_0 + 2 s_n − s_m, s_n = u_1 − 2 p_1 + q_1, s_m = u_2 − 2 p_2 + q_2:
+    u_1, u_2 the last two steps, p_k = u(n + 1 − k − T), q_k = u(n + 1 − k − 2T)
+    (compiled: one call instead of a dozen array temporaries; the same operations in
+    the same order, the same numbers)."""
+    out = np.empty_like(u_1)
+    for i in range(u_1.size):
+        s_n = u_1[i] - 2 * p_1[i] + q_1[i]
+        s_m = u_2[i] - 2 * p_2[i] + q_2[i]
+        out[i] = 2 * p_0[i] - q_0[i] + 2 * s_n - s_m
+    return out
+

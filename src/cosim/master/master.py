@@ -177,10 +177,17 @@ class CoSimulation:
         ]
         self._refreshers = [getattr(comp, "refresh", None) for comp in self.bearings]
         self._kept = [b for b, r in enumerate(self._refreshers) if r is not None]
+        # the bearings whose tangents may be kept from elsewhere (asked at every
+        # iteration); those whose class says current and that keep nothing are not
+        self._watched = [
+            comp for comp, refresh in zip(self.bearings, self._refreshers, strict=True)
+            if refresh is not None or getattr(type(comp), "tangents_current", None) is not True
+            or "tangents_current" in getattr(comp, "__dict__", {})
+        ]  # fmt: skip
 
     def _tangents_current(self) -> bool:
         """Every bearing's tangents were computed at the point last evaluated."""
-        return all(getattr(comp, "tangents_current", True) for comp in self.bearings)
+        return all(getattr(comp, "tangents_current", True) for comp in self._watched)
 
     def _refresh_stalled(self, evals: np.ndarray, per_bearing: np.ndarray) -> None:
         """Re-probe the kept tangents of the bearings Newton stalls on.

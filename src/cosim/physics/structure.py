@@ -134,7 +134,10 @@ def affine_arrays(force, stiffness, damping, position, velocity) -> tuple[np.nda
     Args: F0 (nb, 2) N, K (nb, 2, 2) N/m, C (nb, 2, 2) N·s/m, q0 (nb, 2) m,
     v0 (nb, 2) m/s. Returns C-contiguous float arrays in that order.
     """
-    return tuple(_floats(a) for a in (force, stiffness, damping, position, velocity))
+    # (numpy's own conversion: a compiled call per array cost more than the
+    # co-simulation's structure step spends around its kernel)
+    arrays = (force, stiffness, damping, position, velocity)
+    return tuple(np.ascontiguousarray(a, dtype=float) for a in arrays)
 
 
 def evaluate_affine(arrays, q, qdot):
