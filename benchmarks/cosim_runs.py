@@ -17,12 +17,23 @@ the Jacobian costs), the example's pythonfmu UserBearing (a user's numpy
 quadrature) and the C DDBearing (fmi2GetDirectionalDerivative) — each against
 the newton run with the project's tangent outputs; and IQN-ILS with the
 columns of q = 0, 2, 4, 8 earlier time steps reused.
+
+First (``--ratios-only``: only this), the figures of issue 24 and issue 19 item 7:
+the cost of a run through the FMUs against the monolithic run of the same system,
+for the paper case and the double-reduction example, per step (the stepping
+wall time each summary gives, medians of interleaved repeats in this process)
+and for whole ``cosim run`` processes (start-up, FMU loading and the static
+state included; paired runs, the median of the pair ratios of user + system
+CPU seconds, which a loaded machine disturbs less than wall time; wall too).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -38,6 +49,69 @@ import pack  # noqa: E402  (examples/pack.py)
 sys.path.pop(0)
 
 
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples/double_reduction/double_reduction.toml"
+
+
+def fmu_ratios(periods: int, repeats: int, process_pairs: int) -> None:
+    """Through the FMUs / monolithic, per step and whole process, for the paper case
+    and the double-reduction example (Newton coupling, the default tolerance)."""
+    from cosim.system_cosim import simulate_system_ssp, system_ssp_path
+
+    ssp = system_ssp_path(EXAMPLE)
+    cases = {
+        "paper": (
+            lambda d: cosimulation.simulate(None, d, periods=periods),
+            lambda d: monolithic.simulate(SystemParameters(), d, periods=periods),
+            [],
+        ),
+        "double reduction": (
+            lambda d: simulate_system_ssp(ssp, d, periods=periods),
+            lambda d: monolithic.simulate_system(EXAMPLE, d, periods=periods),
+            [str(EXAMPLE)],
+        ),
+    }
+    cosim = str(Path(sys.executable).with_name("cosim"))
+    for label, (fmus, mono, system) in cases.items():
+        with tempfile.TemporaryDirectory() as tmp:
+            fmus(Path(tmp) / "warm-fmus"), mono(Path(tmp) / "warm-mono")  # builds, caches
+            walls: dict[str, list[float]] = {"fmus": [], "mono": []}
+            for k in range(repeats):
+                for key, fn in (("fmus", fmus), ("mono", mono)):
+                    s = fn(Path(tmp) / f"{key}{k}")
+                    walls[key].append(s["wall_time_s"])
+                    if key == "fmus":
+                        iterations, steps = s["coupling_iterations_mean"], s["steps"]
+            cpu, wall = [], []
+            for k in range(process_pairs):
+                pair = []
+                for engine in ("cosim", "monolithic"):
+                    out = Path(tmp) / f"run-{engine}{k}"
+                    command = [cosim, "run", *system, "--engine", engine,
+                               "--periods", str(periods), "--out", str(out)]  # fmt: skip
+                    pair.append(_process(command))
+                cpu.append(pair[0][0] / pair[1][0])
+                wall.append(pair[0][1] / pair[1][1])
+        fm, mm = statistics.median(walls["fmus"]), statistics.median(walls["mono"])
+        print(
+            f"{label:16s} through the FMUs / monolithic: per step {fm / mm:.2f}x "
+            f"({fm / steps * 1e6:.0f} / {mm / steps * 1e6:.0f} us a step, {steps} steps, "
+            f"{iterations:.2f} coupling iterations a step; medians of {repeats}); whole "
+            f"process {statistics.median(cpu):.2f}x CPU, {statistics.median(wall):.2f}x wall "
+            f"(medians of {process_pairs} paired cosim run processes)"
+        )
+
+
+def _process(command: list[str]) -> tuple[float, float]:
+    """(user + system CPU s, wall s) of one child process run to its end."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=os.environ.copy())
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return cpu, wall
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--periods", type=int, default=256, help="mesh periods for newton")
@@ -45,7 +119,18 @@ def main() -> None:
         "--fixed-point-periods", type=int, default=32, help="mesh periods for aitken / iqn-ils"
     )
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--process-pairs", type=int, default=3,
+        help="paired whole-process runs for the FMU / monolithic ratios",
+    )  # fmt: skip
+    parser.add_argument(
+        "--ratios-only", action="store_true",
+        help="only the FMU / monolithic ratios (paper case, double reduction)",
+    )  # fmt: skip
     args = parser.parse_args()
+    fmu_ratios(args.periods, args.repeats, args.process_pairs)
+    if args.ratios_only:
+        return
     cosimulation.simulate(None, Path(tempfile.mkdtemp()), periods=1)  # build + warm up
 
     def timed(fn):

@@ -12,6 +12,7 @@ from references import MONOLITHIC_EQUALITY_BOUND
 from cosim.errors import InputError
 from cosim.master.components import PhysicsStructure, physics_bearings
 from cosim.master.convergence import (
+    MultiPeriodPredictor,
     PeriodicPredictor,
     Predictor,
     QuadraticConvergence,
@@ -241,6 +242,55 @@ def test_periodic_predictor_needs_a_period_and_two_steps_of_history():
     assert np.allclose(pred.predict(1.0), 25.0)  # quadratic extrapolation of k²
     with pytest.raises(ValueError, match="period_steps"):
         PeriodicPredictor(1)
+
+
+def test_multi_period_predictor_is_exact_for_two_whole_periods_with_a_linear_drift():
+    """u(k) = p1(k) + p2(k) + linear drift, periods 32 and 45 steps (kinks included):
+    D_32 D_45 u is constant, so the prediction is exact; the periodic predictor of
+    the faster period alone and the quadratic extrapolation are not."""
+    rng = np.random.default_rng(11)
+    p1, p2 = rng.normal(size=(32, 8)), rng.normal(size=(45, 8))
+
+    def u(k):
+        return p1[k % 32] + p2[k % 45] + 0.3 - 0.02 * k
+
+    preds = (MultiPeriodPredictor([32, 45]), PeriodicPredictor(32), Predictor(order=2))
+    n = 32 + 45 + 3  # the history the two-period prediction needs (32 + 45 + 2 steps)
+    for pred in preds:
+        pred.reset(u(0))
+        for k in range(1, n + 1):
+            pred.accept(u(k), 1e-5)
+    multi, single, quadratic = (pred.predict(1e-5) for pred in preds)
+    assert np.allclose(multi, u(n + 1), rtol=0, atol=1e-12)
+    assert np.max(np.abs(single - u(n + 1))) > 0.1
+    assert np.max(np.abs(quadratic - u(n + 1))) > 0.1
+
+
+def test_multi_period_predictor_interpolates_a_period_of_no_whole_number_of_steps():
+    """A smooth motion of period 102.1 steps plus one of 32 steps: the 32-step part
+    is removed exactly; the linear interpolation of the fractional shift leaves a
+    smooth error that the linear extrapolation of the differences all but cancels
+    (1e-6 here, 3.5e-3 for the quadratic extrapolation). Before the history is long
+    enough it is that extrapolation."""
+    t1, t2 = 32, 32 * 67 / 21
+
+    def u(k):
+        return np.array([np.sin(2 * np.pi * k / t1), np.cos(2 * np.pi * k / t2) + 0.1 * k])
+
+    multi, quadratic = MultiPeriodPredictor([t1, t2]), Predictor(order=2)
+    for pred in (multi, quadratic):
+        pred.reset(u(0))
+    for k in range(1, 300):
+        for pred in (multi, quadratic):
+            pred.accept(u(k), 1.0)
+        if k == 100:  # too little history: the quadratic extrapolation, exactly
+            assert np.array_equal(multi.predict(1.0), quadratic.predict(1.0))
+    error = np.max(np.abs(multi.predict(1.0) - u(300)))
+    assert error < 2e-3 * np.max(np.abs(quadratic.predict(1.0) - u(300)))
+    # a step change restarts the history: the quadratic fallback
+    assert np.array_equal(multi.predict(0.5), u(299))
+    with pytest.raises(ValueError, match="periods"):
+        MultiPeriodPredictor([0.5])
 
 
 def test_aitken_keeps_converging_without_halving_steps_over_a_thousand_steps(model):

@@ -39,7 +39,11 @@ from cosim.fmi.system_file import (
     with_parameters,
 )
 from cosim.io.recorder import RunRecorder
-from cosim.master.convergence import PeriodicPredictor, velocity_scales
+from cosim.master.convergence import (
+    MultiPeriodPredictor,
+    PeriodicPredictor,
+    velocity_scales,
+)
 from cosim.master.coupling import make_coupling
 from cosim.master.fmu_components import FMUInstance, StructureComponent
 from cosim.master.jacobian import TANGENT_FIELDS, BearingPorts, bearing_component
@@ -258,10 +262,17 @@ def _run(model, system, spec, sinst, binst, roles, algo, out_dir, periods, toler
     )
     record(0.0, forces, 0)
     # One mesh: the motion repeats with the mesh period, the periodic predictor's
-    # guess. Several: it does not (stage periods are incommensurate); the default
-    # extrapolation takes fewer iterations (the example: 2.68 instead of 3.06 a step).
-    periodic = algo.iterative and len(system.meshes) == 1
-    predictor = PeriodicPredictor(spp) if periodic else None
+    # guess. Several: it does not (stage periods are incommensurate, and no whole
+    # number of steps); the multi-period extrapolation removes each stage's period
+    # (the example: 2.0 instead of 2.7 iterations a step; the periodic predictor of
+    # the fastest mesh alone took 3.06, the quadratic extrapolation 2.68).
+    predictor = None
+    if algo.iterative and len(system.meshes) == 1:
+        predictor = PeriodicPredictor(spp)
+    elif algo.iterative and len(system.meshes) > 1:
+        predictor = MultiPeriodPredictor(
+            [model.mesh_period(m) / h for m in range(len(system.meshes))]
+        )
     master = CoSimulation(structure, bearings, algo, clearances, speeds, tolerance,
                           predictor=predictor)  # fmt: skip
     t0 = time.perf_counter()
