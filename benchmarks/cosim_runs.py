@@ -75,9 +75,12 @@ def fmu_ratios(periods: int, repeats: int, process_pairs: int) -> None:
         with tempfile.TemporaryDirectory() as tmp:
             fmus(Path(tmp) / "warm-fmus"), mono(Path(tmp) / "warm-mono")  # builds, caches
             walls: dict[str, list[float]] = {"fmus": [], "mono": []}
+            cpus: dict[str, list[float]] = {"fmus": [], "mono": []}
             for k in range(repeats):
                 for key, fn in (("fmus", fmus), ("mono", mono)):
+                    c0 = time.process_time()  # (the FMUs run in this process)
                     s = fn(Path(tmp) / f"{key}{k}")
+                    cpus[key].append(time.process_time() - c0)
                     walls[key].append(s["wall_time_s"])
                     if key == "fmus":
                         iterations, steps = s["coupling_iterations_mean"], s["steps"]
@@ -91,11 +94,13 @@ def fmu_ratios(periods: int, repeats: int, process_pairs: int) -> None:
                     pair.append(_process(command))
                 cpu.append(pair[0][0] / pair[1][0])
                 wall.append(pair[0][1] / pair[1][1])
-        fm, mm = statistics.median(walls["fmus"]), statistics.median(walls["mono"])
+        fc, mc = statistics.median(cpus["fmus"]), statistics.median(cpus["mono"])
+        fw, mw = statistics.median(walls["fmus"]), statistics.median(walls["mono"])
         print(
-            f"{label:16s} through the FMUs / monolithic: per step {fm / mm:.2f}x "
-            f"({fm / steps * 1e6:.0f} / {mm / steps * 1e6:.0f} us a step, {steps} steps, "
-            f"{iterations:.2f} coupling iterations a step; medians of {repeats}); whole "
+            f"{label:16s} through the FMUs / monolithic: per step {fc / mc:.2f}x CPU "
+            f"({fc / steps * 1e6:.0f} / {mc / steps * 1e6:.0f} us a step; the run's CPU time "
+            f"in this process, set-up included), {fw / mw:.2f}x stepping wall; {steps} steps, "
+            f"{iterations:.2f} coupling iterations a step, medians of {repeats}. Whole "
             f"process {statistics.median(cpu):.2f}x CPU, {statistics.median(wall):.2f}x wall "
             f"(medians of {process_pairs} paired cosim run processes)"
         )

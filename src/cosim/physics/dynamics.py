@@ -201,19 +201,6 @@ def _structure_step(
     return _STEP_OK, -1, iteration, size, mesh_force, y, ydot, f, x_new, v_new, a_new, y_new
 
 
-@njit
-def _wheel_motion(wheel, x):
-    """W x: the wheel nodes' motion from the modal state (compiled: the small product
-    without numpy's per-call cost)."""
-    motion = np.empty(wheel.shape[0])
-    for i in range(wheel.shape[0]):
-        acc = 0.0
-        for j in range(x.size):
-            acc += wheel[i, j] * x[j]
-        motion[i] = acc
-    return motion
-
-
 class StructureStepper:
     """Newmark–Newton stepping of the structure (paper Table 1) from its static state.
 
@@ -227,8 +214,7 @@ class StructureStepper:
         self.dt = model.params.time_step
         self.integrator, self.modal = build_integrator(model)
         self._integrators = {self.dt: self.integrator}
-        self._wheel = np.ascontiguousarray(self.modal.shapes[self._wheel_dofs(), :])
-        self._shift = np.ascontiguousarray(self.modal.interface_stiffness, dtype=float)
+        self._wheel = self.modal.shapes[self._wheel_dofs(), :]
         self.state: NewmarkState | None = None
         self.outputs: StepOutputs | None = None
         # One force callback for the whole run (its contact-point cache then
@@ -299,7 +285,7 @@ class StructureStepper:
             self.state, rep = self._kernel_step(integrator, bearings, *form())
         else:
             self.state, rep = integrator.step(self.state, self._force)
-        f = rep.f - self._shift @ rep.y
+        f = rep.f - self.modal.interface_stiffness @ rep.y
         self.outputs = self._outputs(
             rep.y, rep.ydot, f, self._force.last["mesh_force"], rep.iterations
         )
@@ -343,7 +329,7 @@ class StructureStepper:
 
     def _outputs(self, y, ydot, f, mesh_force, iterations) -> StepOutputs:
         # y, ydot and f are the step's own new arrays: views of them are safe
-        wheel = _wheel_motion(self._wheel, _vector(self.state.x)).reshape(2, 2)
+        wheel = (self._wheel @ self.state.x).reshape(2, 2)
         return StepOutputs(
             time=self.state.time,
             position=y[2:].reshape(N_BEARINGS, 2),
