@@ -356,13 +356,13 @@ class GearShaftStructure(Fmi2Slave):
         return self._stepper
 
     def _linearisation(self) -> BearingLinearisation:
-        u = self._u.copy()  # the step may keep it: a copy, then views of it
-        return BearingLinearisation(
-            force=u[:, 0:2],
-            stiffness=u[:, 2:6].reshape(N_BEARINGS, 2, 2),
-            damping=u[:, 6:10].reshape(N_BEARINGS, 2, 2),
-            position=u[:, 10:12],
-            velocity=u[:, 12:14],
+        u, take = self._u, np.ascontiguousarray  # copies (the step may keep them), as
+        return BearingLinearisation(  # the compiled step takes them: no conversion there
+            force=take(u[:, 0:2]),
+            stiffness=take(u[:, 2:6]).reshape(N_BEARINGS, 2, 2),
+            damping=take(u[:, 6:10]).reshape(N_BEARINGS, 2, 2),
+            position=take(u[:, 10:12]),
+            velocity=take(u[:, 12:14]),
         )
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None) -> None:
@@ -410,7 +410,9 @@ class GearShaftStructure(Fmi2Slave):
         if count == 0:  # a remainder step: the time moves on, the state stays
             stepper.state = replace(stepper.state, time=stepper.state.time + step_size)
             return True
-        start = stepper.get_state()
+        # A step replaces the state and outputs, never changes them in place: the
+        # objects themselves are the state to go back to (no copies on the hot path).
+        start = (stepper.state, stepper.outputs, stepper.drive_state)
         bearings = self._linearisation()
         try:
             for speed, torque in self._drive_targets(stepper, count):
@@ -430,7 +432,11 @@ class GearShaftStructure(Fmi2Slave):
             "u": self._u.copy(),
             "set": self._set if self._set is self._all_set else self._set.copy(),
             "drive_in": self._drive_in,
-            "stepper": None if self._stepper is None else self._stepper.get_state(),
+            # (state, outputs and drive state are replaced by a step, never changed: kept
+            # as they are, no copies on the hot path)
+            "stepper": None
+            if self._stepper is None
+            else (self._stepper.state, self._stepper.outputs, self._stepper.drive_state),
         }
 
     def _set_fmu_state(self, state: dict) -> None:
@@ -448,7 +454,8 @@ class GearShaftStructure(Fmi2Slave):
         else:
             if self._stepper is None:
                 self._stepper = StructureStepper(self._model)
-            self._stepper.set_state(state["stepper"])
+            stepper = self._stepper
+            stepper.state, stepper.outputs, stepper.drive_state = state["stepper"]
 
     get_real = get_real
     set_real = set_real

@@ -363,7 +363,9 @@ class SystemStructure(Fmi2Slave):
         if count == 0:  # a remainder step: the time moves on, the state stays
             stepper.state = replace(stepper.state, time=stepper.state.time + step_size)
             return True
-        start = stepper.get_state()
+        # A step replaces the state and outputs, never changes them in place: the
+        # objects themselves are the state to go back to (no copies on the hot path).
+        start = (stepper.state, stepper.outputs, stepper.drive_state)
         bearings = self._linearisation()
         try:
             speed, torque = self._drive_in["speed_in"], self._drive_in["torque_in"]
@@ -384,7 +386,11 @@ class SystemStructure(Fmi2Slave):
             "u": self._u.copy(),
             "set": self._set.copy(),
             "drive_in": self._drive_in,
-            "stepper": None if self._stepper is None else self._stepper.get_state(),
+            # (state, outputs and drive state are replaced by a step, never changed: kept
+            # as they are, no copies on the hot path)
+            "stepper": None
+            if self._stepper is None
+            else (self._stepper.state, self._stepper.outputs, self._stepper.drive_state),
         }
 
     def _set_fmu_state(self, state: dict) -> None:
@@ -399,7 +405,8 @@ class SystemStructure(Fmi2Slave):
             self._stepper = None
         else:
             self._started()
-            self._stepper.set_state(state["stepper"])
+            stepper = self._stepper
+            stepper.state, stepper.outputs, stepper.drive_state = state["stepper"]
 
     get_real = get_real
     set_real = set_real

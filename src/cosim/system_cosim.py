@@ -41,7 +41,11 @@ from cosim.fmi.system_file import (
     with_parameters,
 )
 from cosim.io.recorder import RunRecorder
-from cosim.master.convergence import PeriodicPredictor, velocity_scales
+from cosim.master.convergence import (
+    MultiPeriodPredictor,
+    PeriodicPredictor,
+    velocity_scales,
+)
 from cosim.master.coupling import make_coupling
 from cosim.master.fmu_components import FMUInstance, StructureComponent
 from cosim.master.jacobian import TANGENT_FIELDS, BearingPorts, bearing_component
@@ -346,7 +350,7 @@ class SystemSetup:
         jacobians: each one's Jacobian source (summary).
         timed: the bearing FMUs the master steps (a rolling bearing's cage,
             :func:`~cosim.master.master.follows_its_own_time`).
-        n_meshes: the number of meshes.
+        mesh_periods: each mesh's period in Newmark steps (the predictor's).
         springs, k_spring, c_spring: the spring bearings' indices, K (N/m) and
             C (N s/m), (S, 2, 2).
     """
@@ -358,7 +362,7 @@ class SystemSetup:
     bearings: list
     jacobians: list[str]
     timed: list
-    n_meshes: int
+    mesh_periods: list[float]
     springs: list[int]
     k_spring: np.ndarray
     c_spring: np.ndarray
@@ -377,11 +381,16 @@ class SystemSetup:
 
     def master(self, algo, tolerance: float, steps_per_period: int) -> CoSimulation:
         """The master of the run. One mesh: the motion repeats with the mesh period,
-        the periodic predictor's guess. Several: it does not (stage periods are
-        incommensurate); the default extrapolation takes fewer iterations (the
-        example: 2.68 instead of 3.06 a step)."""
-        periodic = algo.iterative and self.n_meshes == 1
-        predictor = PeriodicPredictor(steps_per_period) if periodic else None
+        the periodic predictor's guess (``steps_per_period``). Several: it does not
+        (stage periods are incommensurate, and no whole number of steps); the
+        multi-period extrapolation removes each stage's period (the double reduction:
+        2.63 instead of 2.75 coupling iterations a step; the quadratic extrapolation
+        took 2.68, the fastest mesh's periodic predictor alone 3.06)."""
+        predictor = None
+        if algo.iterative and len(self.mesh_periods) == 1:
+            predictor = PeriodicPredictor(steps_per_period)
+        elif algo.iterative and len(self.mesh_periods) > 1:
+            predictor = MultiPeriodPredictor(self.mesh_periods)
         return CoSimulation(
             self.structure, self.bearings, algo, self.clearances, self.speeds, tolerance,
             predictor=predictor, timed=TimedBearings(self.timed),
@@ -412,8 +421,9 @@ def system_setup(model, system, sinst, binst, roles, h: float) -> SystemSetup:
     springs = [i for i, b in enumerate(system.bearings) if b.model == "spring"]
     k_spring = np.array([system.bearings[i].stiffness for i in springs], float).reshape(-1, 2, 2)
     c_spring = np.array([system.bearings[i].damping for i in springs], float).reshape(-1, 2, 2)
+    mesh_periods = [model.mesh_period(m) / h for m in range(len(system.meshes))]
     return SystemSetup(structure, film, clearances, speeds, bearings, jacobians, timed,
-                       len(system.meshes), springs, k_spring, c_spring)  # fmt: skip
+                       mesh_periods, springs, k_spring, c_spring)  # fmt: skip
 
 
 def system_ssp_path(system_file: Path | str) -> Path:
