@@ -532,6 +532,36 @@ def test_structure_state_restore_is_exact(fmus):
         slave.close()
 
 
+def test_structure_state_restore_is_exact_on_a_speed_ramp(fmus):
+    """A run-up through speed_in: the saved state holds the drive's state too (angle
+    phase, speed, torque), so steps repeated from a restored state (in memory and
+    serialised) give the same outputs bit for bit; the drive left at its later
+    speed would change the mesh phase and the unbalance."""
+    slave = Slave(fmus["GearShaftStructure"])
+    h = SystemParameters().time_step
+    try:
+        for n in range(3):
+            slave.set(["speed_in"], [700.0 + 20.0 * (n + 1)])
+            slave.fmu.doStep(n * h, h)
+        state = slave.fmu.getFMUstate()
+        blob = slave.fmu.serializeFMUstate(state)
+
+        def two_more_steps():
+            for n in (3, 4):
+                slave.set(["speed_in"], [700.0 + 20.0 * (n + 1)])
+                slave.fmu.doStep(n * h, h)
+            return slave.get(STRUCTURE_OUT + ["b1_omega"])
+
+        first = two_more_steps()
+        assert first[-1] == 800.0
+        for saved in (state, slave.fmu.deSerializeFMUstate(blob)):
+            slave.fmu.setFMUstate(saved)
+            assert np.array_equal(two_more_steps(), first)
+            slave.fmu.freeFMUstate(saved)
+    finally:
+        slave.close()
+
+
 def test_structure_film_model_sets_its_static_state_geometry_and_damping_basis(fmus):
     """film_model = 1: the structure's start (journal outputs at t = 0), its default
     bearing inputs (static forces and tangents) and the steps of a few Newmark
