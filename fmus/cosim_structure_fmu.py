@@ -182,15 +182,7 @@ class GearShaftStructure(Fmi2Slave):
                 f"bearing {b + 1}: shaft speed of the journal ({shaft}), for the bearing's omega",
                 self._speed_getter(b), depends=("speed_in",),
             )  # fmt: skip
-        for name, unit, parameter, desc in (
-            ("speed_in", "rad/s", "speed", "pinion shaft speed at the end of the next doStep"),
-            ("torque_in", "N.m", "torque", "input torque at the end of the next doStep"),
-        ):
-            ports.input(
-                name, unit, f"{desc} (linear over the step; never set: the parameter "
-                f"{parameter}, the operating point the structure is built at)",
-                self._drive_getter(name, parameter), self._drive_setter(name),
-            )  # fmt: skip
+        ports.drive_inputs("pinion")
         ports.initial_depends_on_inputs = True  # the static state follows the bearing inputs
         # The master moves all bearing inputs in one setReal and reads all
         # journal outputs in one getReal: one array store, one list.
@@ -269,19 +261,6 @@ class GearShaftStructure(Fmi2Slave):
             return speed if b < 2 else speed * params.gear_speed / params.speed
 
         return getter
-
-    def _drive_getter(self, name, parameter):
-        def getter():
-            value = self._drive_in[name]
-            return float(self._par[parameter] if value is None else value)
-
-        return getter
-
-    def _drive_setter(self, name):
-        def setter(value):
-            self._drive_in = {**self._drive_in, name: float(value)}
-
-        return setter
 
     def _drive_targets(self, stepper, count: int) -> list[tuple]:
         """(speed, torque) at the end of each of ``count`` sub-steps (cosim.physics.drive)."""

@@ -179,15 +179,7 @@ class SystemStructure(Fmi2Slave):
             ports.output(f"{name}_omega", "rad/s", f"bearing {name}: its shaft's speed, for the "
                          "bearing's omega", self._speed_getter(b),
                          depends=("speed_in",))  # fmt: skip
-        for name, unit, parameter, desc in (
-            ("speed_in", "rad/s", "speed", "driving shaft speed at the end of the next doStep"),
-            ("torque_in", "N.m", "torque", "input torque at the end of the next doStep"),
-        ):
-            ports.input(
-                name, unit, f"{desc} (linear over the step; never set: the parameter "
-                f"{parameter}, the operating point the structure is built at)",
-                self._drive_getter(name, parameter), self._drive_setter(name),
-            )  # fmt: skip
+        ports.drive_inputs("driving")
         ports.initial_depends_on_inputs = False  # the start is the file's own static state
         ports.input_array(
             {f"{self._names[b]}_{f}": k * width + j for k, b in enumerate(self._film)
@@ -268,19 +260,6 @@ class SystemStructure(Fmi2Slave):
             return float(model.bearing_speed(b) * (speed / own))
 
         return getter
-
-    def _drive_getter(self, name, parameter):
-        def getter():
-            value = self._drive_in[name]
-            return float(self._par[parameter] if value is None else value)
-
-        return getter
-
-    def _drive_setter(self, name):
-        def setter(value):
-            self._drive_in = {**self._drive_in, name: float(value)}
-
-        return setter
 
     # -- physics calls -----------------------------------------------------
 

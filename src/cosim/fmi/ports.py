@@ -136,6 +136,41 @@ class Ports:
         self._register(var)
         self.parameters.append(name)
 
+    def drive_inputs(self, shaft: str) -> None:
+        """The structure FMUs' continuous inputs ``speed_in`` (rad/s) and ``torque_in``
+        (N.m), values at the end of the next doStep (``cosim.physics.drive``). They are
+        kept in the slave's ``_drive_in`` dict (replaced on each set, so a saved FMU
+        state can hold it as it is; None: never set) and read back as the parameters
+        ``speed`` and ``torque`` in ``_par`` until set.
+
+        Args:
+            shaft: how the descriptions name the driving shaft ("pinion", "driving").
+        """
+        slave = self._slave
+
+        def getter(name, parameter):
+            def get():
+                value = slave._drive_in[name]
+                return float(slave._par[parameter] if value is None else value)
+
+            return get
+
+        def setter(name):
+            def set_(value):
+                slave._drive_in = {**slave._drive_in, name: float(value)}
+
+            return set_
+
+        for name, unit, parameter, desc in (
+            ("speed_in", "rad/s", "speed", f"{shaft} shaft speed at the end of the next doStep"),
+            ("torque_in", "N.m", "torque", "input torque at the end of the next doStep"),
+        ):
+            self.input(
+                name, unit, f"{desc} (linear over the step; never set: the parameter "
+                f"{parameter}, the operating point the structure is built at)",
+                getter(name, parameter), setter(name),
+            )  # fmt: skip
+
     def input(
         self,
         name: str,
