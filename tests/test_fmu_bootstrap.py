@@ -49,3 +49,38 @@ def test_the_bundle_copy_carries_bytecode_that_a_host_without_bytecode_writing_u
     )
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.strip() == "[]"
+
+
+def test_the_shared_cache_key_follows_the_sources_content_not_their_age(tmp_path, monkeypatch):
+    """Two checkouts share $COSIM_CACHE: a system SSP built by one must not pass for
+    the other's because its file is newer (seen: a clone took a newer checkout's
+    SystemStructure.fmu, whose script called a method its own cosim did not have).
+    The key is a digest of the sources' content: a changed source changes it even
+    when its mtime is older, and the same content gives the same key."""
+    import os
+
+    from cosim.fmi import build
+    from cosim.system_cosim import system_ssp_path
+
+    source = tmp_path / "module.py"
+    source.write_text("A = 1\n")
+    monkeypatch.setattr(build, "_sources", lambda: [source])
+    first = build.source_digest()
+    source.write_text("A = 2\n")
+    os.utime(source, (0, 0))  # older than anything built
+    second = build.source_digest()
+    source.write_text("A = 1\n")
+    assert first != second and build.source_digest() == first
+
+    built = []
+    monkeypatch.setattr(
+        "cosim.fmi.system_build.build_system", lambda f, folder: built.append(folder)
+    )
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+    example = (
+        Path(__file__).resolve().parents[1] / "examples/double_reduction/double_reduction.toml"
+    )
+    a = system_ssp_path(example)
+    source.write_text("A = 2\n")
+    b = system_ssp_path(example)
+    assert a.parent != b.parent and built == [a.parent, b.parent]

@@ -427,9 +427,11 @@ def system_setup(model, system, sinst, binst, roles, h: float) -> SystemSetup:
 
 
 def system_ssp_path(system_file: Path | str) -> Path:
-    """The SSP of a system file, built once per content (and project source) into
-    ``$COSIM_CACHE/systems/<name>-<digest>/<name>.ssp`` (default ``~/.cache/cosim``)."""
-    from cosim.fmi.build import _newest_source
+    """The SSP of a system file, built once per content and project source into
+    ``$COSIM_CACHE/systems/<name>-<file digest>-<source digest>/<name>.ssp`` (default
+    ``~/.cache/cosim``; the source digest, :func:`cosim.fmi.build.source_digest`, keeps
+    another checkout's or version's FMUs out)."""
+    from cosim.fmi.build import _newest_source, source_digest
     from cosim.fmi.system_build import build_system
     from cosim.io.ssp_pack import _lock
     from cosim.physics.system import load_system
@@ -438,7 +440,7 @@ def system_ssp_path(system_file: Path | str) -> Path:
     system = load_system(system_file)
     digest = hashlib.sha256(system_file.read_bytes()).hexdigest()[:20]
     root = Path(os.environ.get("COSIM_CACHE", Path.home() / ".cache" / "cosim")) / "systems"
-    folder = root / f"{system.name}-{digest}"
+    folder = root / f"{system.name}-{digest}-{source_digest()}"
     out = folder / f"{system.name}.ssp"
     with _lock(root / ".lock"):
         if not out.is_file() or out.stat().st_mtime < _newest_source():

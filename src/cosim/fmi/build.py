@@ -290,9 +290,23 @@ def build_all(out_dir: Path | str = DEFAULT_OUT, validate: bool = True) -> list[
     return [build_fmu(name, Path(out_dir), validate) for name in FMU_SCRIPTS]
 
 
+def _sources() -> list[Path]:
+    return sorted([*(_PACKAGE_DIR.rglob("*.py")), *(fmus_dir().glob("*.py"))])
+
+
 def _newest_source() -> float:
-    sources = [*(_PACKAGE_DIR.rglob("*.py")), *(fmus_dir().glob("*.py"))]
-    return max(p.stat().st_mtime for p in sources)
+    return max(p.stat().st_mtime for p in _sources())
+
+
+def source_digest() -> str:
+    """A digest of the project's sources (the ``cosim`` package and the FMU scripts):
+    the key of what a shared cache built from them (``$COSIM_CACHE``), so that two
+    checkouts or versions never take each other's FMUs for their own (a file's mtime
+    says nothing about which checkout built it)."""
+    digest = hashlib.sha256()
+    for path in _sources():  # (sorted: the same order in every checkout)
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
 
 
 def ensure_built(out_dir: Path | str | None = None) -> dict[str, Path]:
