@@ -379,6 +379,44 @@ def test_rolling_and_grooved_bearings_through_their_fmus_equal_the_monolithic_ru
     assert mono["eps_max"][0] is None  # no eccentricity ratio for a rolling bearing
 
 
+def test_a_run_up_turns_the_rolling_cages_and_the_grooved_film_at_the_drives_speed(
+    small, small_model, tmp_path
+):
+    """A 700 -> 900 rad/s ramp over one mesh period at 900 rad/s (8 steps): the
+    monolithic engine's cages follow the drive (θ_0 + ω_cage0 t + (ω_cage0/ω0) φ with
+    φ = α t²/2 of the linear ramp, the closed form checked on b2's recorded force) and
+    its grooved film turns at the shaft's speed, as the FMUs do (the master drives
+    their omega; a rolling FMU holds the step's mean speed, so its cage gains the
+    trapezoid of the speed): journals within 1e-6 C,
+    forces within 1e-6 of their largest value (3e-5 for the grooved film). Before, the
+    monolithic engine held both at 700 rad/s (cage angles off by ~1e-3 rad here)."""
+    from cosim.physics.drive import SpeedProfile
+
+    profile = SpeedProfile.ramp(700.0, 900.0)
+    cosim = simulate_system_ssp(
+        system_ssp_path(small), tmp_path / "cosim", periods=1, speed_profile=profile
+    )
+    simulate_system(small, tmp_path / "mono", periods=1, speed_profile=profile)
+    head, a = _rows(tmp_path / "cosim")
+    head_m, b = _rows(tmp_path / "mono")
+    assert head == head_m and a.shape == b.shape == (9, len(head))
+    assert b[-1, head.index("drive_speed")] == pytest.approx(900.0, rel=1e-12)
+    for j, name in enumerate(head):
+        diff = np.max(np.abs(a[:, j] - b[:, j]))
+        if name.endswith(("_x", "_y", "_transmission_error")):
+            assert diff < 1e-6 * 10e-6, name
+        elif name.endswith(("_Fx", "_Fy", "_force")):
+            film = name.startswith("b4_")
+            assert diff < (3e-5 if film else 1e-6) * np.max(np.abs(b[:, j])), name
+    assert cosim["bearing_omega_driven"][:3] == [True, True, True]
+    rb = small_model.system.bearings[1].rolling
+    t, x, y, vx, vy = (b[-1, head.index(c)] for c in ("time", "b2_x", "b2_y", "b2_vx", "b2_vy"))
+    alpha = 200.0 / t
+    angle = math.radians(10.0) + rb.cage_speed(700.0) * (t + alpha * t**2 / (2 * 700.0))
+    st = rolling_force(rb, x, y, vx, vy, angle)
+    assert b[-1, head.index("b2_Fy")] == pytest.approx(st.fy, rel=1e-9)
+
+
 def test_the_composite_of_a_rolling_system_file_turns_the_cages_as_cosim_run(small, tmp_path):
     """The composite FMU's engine (FileCoupledSystem) on the SSP of the small file,
     one mesh period (8 steps), against cosim run --coupling newton on the same SSP:

@@ -634,6 +634,8 @@ def _run(
         drive = _DriveLink(run.structure, omegas, run.bearings)
     _check_experiment(spec, h, speed_overridden)
     bearings, jacobians, timed = bearing_setup(run, structure, h)
+    if drive is not None:  # a rolling bearing's cage: the step's mean speed
+        drive.held = [any(inst is t for t in timed) for inst in run.bearings]
     predictor = PeriodicPredictor(steps_per_period) if algo.iterative else None
     recorder = RunRecorder(
         out_dir, steps, revolution, run.clearances, get("static_mesh_force_max"),
@@ -726,13 +728,21 @@ class _DriveLink:
     bearing's omega input, fed from the structure's omega outputs (set by the master
     before each step: the bearings then turn at the step's end speed).
 
+    A bearing FMU whose omega acts over the whole next step (a rolling bearing's cage
+    advances by ω_cage·h at the omega it holds, the FMI zero-order hold) gets the mean
+    of the step's start and end speeds instead: its cage angle then gains the
+    trapezoid of the speed, which is exact on a linear ramp and what the monolithic
+    engine integrates.
+
     Args:
         structure: the structure FMU instance. omega_outputs: per bearing instance, the
             structure output that gives its shaft speed. bearings: the bearing instances.
         inputs: per bearing, its speed input's name (None: ``omega``).
+        held: the bearing instances whose omega acts over the step (the master's
+            timed bearings, :class:`~cosim.master.master.TimedBearings`).
     """
 
-    def __init__(self, structure, omega_outputs, bearings, inputs=None) -> None:
+    def __init__(self, structure, omega_outputs, bearings, inputs=None, held=()) -> None:
         self.structure = structure
         if "speed_in" not in structure.variables:
             raise InputError(
@@ -743,6 +753,8 @@ class _DriveLink:
         self.omega_refs = structure.refs(list(omega_outputs))
         self.targets = []
         self.driven = []
+        self.held = [any(inst is h for h in held) for inst in bearings]
+        self.last = [float(w) for w in structure.get(self.omega_refs)]  # at the start
         for inst, name in zip(bearings, inputs or [None] * len(bearings), strict=True):
             name = name or "omega"
             var = inst.variables.get(name)
@@ -758,10 +770,13 @@ class _DriveLink:
     def set_speed(self, speed: float) -> None:
         """The driving shaft's speed (rad/s) at the end of the next step."""
         self.structure.set(self.speed_ref, [speed])
-        omegas = self.structure.get(self.omega_refs)
-        for target, omega in zip(self.targets, omegas, strict=True):
+        omegas = [float(w) for w in self.structure.get(self.omega_refs)]
+        for target, omega, last, held in zip(
+            self.targets, omegas, self.last, self.held, strict=True
+        ):
             if target is not None:
-                target[0].set(target[1], [float(omega)])
+                target[0].set(target[1], [0.5 * (last + omega) if held else omega])
+        self.last = omegas
 
 
 def bearing_setup(run: CoSimRun, structure: FMUStructure, h: float) -> tuple[list, list, list]:

@@ -234,7 +234,7 @@ def _run(
 
         h, steps, revolution, profile = system_profile_layout(model, steps, revolution, profile)
         omegas = [f"{system.bearings[b].name}_omega" for b in film]
-        drive = _DriveLink(sinst, omegas, binst, [omega for _, _, omega in roles])
+        drive = _DriveLink(sinst, omegas, binst, [omega for _, _, omega in roles], held=timed)
     recorder = RunRecorder(
         out_dir, steps, revolution, all_c, model.quasi_static_mesh_force_max(),
         bearing_names=model.bearing_names, mesh_names=model.mesh_names,

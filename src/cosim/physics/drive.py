@@ -188,6 +188,31 @@ def bearings_at_speeds(bearings, speeds):
         params[:, 3] = new.speeds
         new._arrays = (params, *bearings._arrays[1:])
         return new
+    from cosim.physics.system.model import GroovedFilmBearings
+
+    if isinstance(bearings, GroovedFilmBearings):  # (its warm starts stay shared)
+        new = copy.copy(bearings)
+        new.speeds = tuple(float(w) for w in speeds)
+        return new
+    return bearings
+
+
+def cages_at_phase(bearings, phase: float, speed0: float):
+    """``bearings`` with every rolling-element bearing's cage following the drive:
+    its angle gains the cage's share of the drive's phase φ (rad) over the nominal
+    speed ``speed0`` (rad/s) (:meth:`~cosim.physics.system.model.RollingBearings.at_drive`);
+    models without cages are returned as they are."""
+    from cosim.physics.system.model import MixedBearings, RollingBearings
+
+    if isinstance(bearings, RollingBearings):
+        return bearings.at_drive(phase, speed0)
+    if isinstance(bearings, MixedBearings) and any(
+        isinstance(model, RollingBearings) for _, model in bearings.groups
+    ):
+        new = copy.copy(bearings)
+        new.groups = [(idx, cages_at_phase(model, phase, speed0)) for idx, model in bearings.groups]
+        new.__dict__.pop("_kernel", None)
+        return new
     return bearings
 
 

@@ -24,6 +24,7 @@ turns clockwise has the mirror-image line of action (see
 
 from __future__ import annotations
 
+import copy
 import math
 import re
 from collections.abc import Callable
@@ -155,10 +156,23 @@ class RollingBearings:
         self.start = tuple(float(a) for a in cage_angles)
         self.cage_speeds = tuple(b.cage_speed(float(w)) for b, w in
                                  zip(self.bearings, speeds, strict=True))  # fmt: skip
+        #: a run-up's angle gained over the nominal rotation (rad of the driving shaft,
+        #: cosim.physics.drive's phase φ) and each cage's share of it, ω_cage0/ω0
+        self.phase, self.phase_gain = 0.0, (0.0,) * len(self.bearings)
 
     def cage_angle(self, b: int, t: float) -> float:
-        """θ_cage (rad) of bearing b at time t (s)."""
-        return self.start[b] + self.cage_speeds[b] * t
+        """θ_cage (rad) of bearing b at time t (s): θ_0 + ω_cage t, plus in a run-up
+        the cage's share of the drive's phase, ∫(ω_cage − ω_cage0) dt = (ω_cage0/ω0) φ
+        (the cage speed is proportional to the driving shaft's)."""
+        return self.start[b] + self.cage_speeds[b] * t + self.phase_gain[b] * self.phase
+
+    def at_drive(self, phase: float, speed0: float) -> RollingBearings:
+        """A copy whose cages follow a drive that gained ``phase`` (rad) over its
+        nominal speed ``speed0`` (rad/s)."""
+        new = copy.copy(self)
+        new.phase = float(phase)
+        new.phase_gain = tuple(w / speed0 for w in self.cage_speeds)
+        return new
 
     def evaluate(self, q, qdot, t):
         from cosim.physics.rolling_bearing import rolling_force
@@ -1114,7 +1128,11 @@ class SystemStepper:
         """Advance one step of dt (s); ``speed`` (rad/s) and ``torque`` (N m): the driving
         shaft's speed and the input torque at the end of the step (default: as they are;
         see :meth:`cosim.physics.dynamics.StructureStepper.step`)."""
-        from cosim.physics.drive import bearings_at_speeds, shaft_unbalance_weights
+        from cosim.physics.drive import (
+            bearings_at_speeds,
+            cages_at_phase,
+            shaft_unbalance_weights,
+        )
 
         dt = self.dt if dt is None else dt
         integrator = self.integrator(dt)
@@ -1138,6 +1156,8 @@ class SystemStepper:
                           for i in range(len(self.model.bearing_names))]  # fmt: skip
                 self._at_speed = (bearings, drive.speed, bearings_at_speeds(bearings, speeds))
             bearings = self._at_speed[2]
+            # a rolling bearing's cage angle follows the drive's phase at every step
+            bearings = cages_at_phase(bearings, drive.phase, w0)
         self._force.drive["phase"] = drive.phase
         self._bearings = bearings
         form = getattr(bearings, "kernel_form", None) if self.use_kernel else None
