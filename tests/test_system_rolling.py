@@ -457,3 +457,12 @@ def test_the_composite_of_a_rolling_system_file_turns_the_cages_as_cosim_run(sma
         sys.path[:] = saved
     interface = system_interface(spec)
     assert interface.bearings == tuple(names) and interface.film == (False, False, False, True)
+
+
+def test_a_finite_swap_sweep_of_a_file_with_rolling_bearings_prepares_only_the_films(small):
+    """The sweep's preparation builds finite-film tables for the L/D of the bearings
+    a finite swap makes films of; a rolling bearing has no length or diameter (it
+    raised TypeError there and the whole sweep died before its first point)."""
+    from cosim.sweep import _prepare_files, file_grid
+
+    _prepare_files(file_grid(small, [700.0], [200.0], bearings=["finite"], engine="monolithic"))

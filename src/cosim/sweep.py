@@ -962,7 +962,7 @@ def _prepare_files(points: Sequence[SweepPoint]) -> None:
     the finite films of the monolithic runs."""
     from cosim.physics.finite_bearing_table import finite_bearing_table
     from cosim.physics.system import load_system
-    from cosim.system_runs import variant_ssp_path
+    from cosim.system_runs import FILM_MODELS, variant_ssp_path
 
     for system, bearing, scale in sorted({(p.system, p.bearing, p.unbalance_scale)
                                           for p in points if p.engine == "cosim"}):  # fmt: skip
@@ -972,7 +972,7 @@ def _prepare_files(points: Sequence[SweepPoint]) -> None:
         if p.engine == "monolithic":
             for b in load_system(p.system).bearings:
                 finite = b.model == "finite" or (b.model == "linear" and b.film == "finite")
-                if b.model != "spring" and (p.bearing == "finite" or (p.bearing == AS_FILE
+                if b.model in FILM_MODELS and (p.bearing == "finite" or (p.bearing == AS_FILE
                                                                       and finite)):  # fmt: skip
                     ratios.add(round(b.length / b.diameter, 12))
     for ratio in sorted(ratios):

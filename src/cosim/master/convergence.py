@@ -232,9 +232,9 @@ class MultiPeriodPredictor(Predictor):
     stored steps. Exact for a sum of components of integer periods T_m and a linear
     drift; for stage periods that are not whole steps (the double-reduction example:
     32 and 102.1 steps) the interpolation error remains, and the prediction error is
-    about half the quadratic extrapolation's (2.0 instead of 2.7 coupling iterations
-    a step). With too little history at the current step size it is the quadratic
-    :class:`Predictor`.
+    about half the quadratic extrapolation's (over 128 periods 2.63 instead of 2.75
+    coupling iterations a step). With too little history at the current step size
+    it is the quadratic :class:`Predictor`.
 
     Args:
         periods: the excitation periods in steps (each >= 1).
