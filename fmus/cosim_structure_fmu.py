@@ -110,7 +110,6 @@ from cosim.stepping import STEP_MATCH, communication_sub_steps  # noqa: E402
 release(__file__, _ADDED)
 
 _PAPER = SystemParameters()
-sub_steps = communication_sub_steps  # (the name this script used)
 
 
 class GearShaftStructure(Fmi2Slave):
@@ -385,7 +384,7 @@ class GearShaftStructure(Fmi2Slave):
             self.log(f"{self.instance_name}: doStep with step size {step_size!r} s: it must be "
                      ">= 0", Fmi2Status.error)  # fmt: skip
             return False
-        count, dt = sub_steps(step_size, stepper.dt)
+        count, dt = communication_sub_steps(step_size, stepper.dt)
         if count == 0:  # a remainder step: the time moves on, the state stays
             stepper.state = replace(stepper.state, time=stepper.state.time + step_size)
             return True

@@ -74,7 +74,6 @@ from cosim.fmi.system_file import (  # noqa: E402
     meshed_wheels,
     parameter_values,
     read_system,
-    sub_steps,
     with_parameters,
 )
 from cosim.physics.drive import sub_step_targets  # noqa: E402
@@ -82,10 +81,10 @@ from cosim.physics.finite_bearing_table import add_table_folder  # noqa: E402
 from cosim.physics.shaft import dof  # noqa: E402
 from cosim.physics.structure import affine_arrays  # noqa: E402
 from cosim.physics.system.model import MixedBearings, _Affine  # noqa: E402
+from cosim.stepping import communication_sub_steps  # noqa: E402
 
 release(__file__, _ADDED)
 
-STEP_MATCH = 1e-9
 _MODELS: dict = {}  # (file text, parameters) -> SystemModel, shared by instances
 
 
@@ -338,7 +337,7 @@ class SystemStructure(Fmi2Slave):
             self.log(f"{self.instance_name}: doStep with step size {step_size!r} s: it must be "
                      ">= 0", Fmi2Status.error)  # fmt: skip
             return False
-        count, dt = sub_steps(step_size, stepper.dt, STEP_MATCH)
+        count, dt = communication_sub_steps(step_size, stepper.dt)
         if count == 0:  # a remainder step: the time moves on, the state stays
             stepper.state = replace(stepper.state, time=stepper.state.time + step_size)
             return True

@@ -130,19 +130,6 @@ def meshed_wheels(system: SystemDescription) -> list[str]:
     return out
 
 
-def sub_steps(step_size: float, dt: float, match: float = 1e-9) -> tuple[int, float]:
-    """(count, length) of the Newmark steps that make a communication step (s):
-    n steps of dt when step_size = n·dt to a relative ``match``; none below
-    ``match``·dt (a remainder); else ceil(step_size/dt) equal steps."""
-    if step_size < match * dt:
-        return 0, 0.0
-    n = round(step_size / dt)
-    if n >= 1 and abs(step_size - n * dt) <= match * step_size:
-        return n, dt
-    n = math.ceil(step_size / dt)
-    return n, step_size / n
-
-
 __all__ = [
     "MOTION_FIELDS",
     "SYSTEM_FMU",
@@ -153,6 +140,5 @@ __all__ = [
     "meshed_wheels",
     "parameter_values",
     "read_system",
-    "sub_steps",
     "with_parameters",
 ]
