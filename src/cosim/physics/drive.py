@@ -67,10 +67,29 @@ class Drive:
     def __init__(self, speed: float, torque: float, ratio: float, gear_speed: float) -> None:
         self.speed0, self.torque0 = float(speed), float(torque)
         self.ratio, self.gear_speed0 = float(ratio), float(gear_speed)
+        self._initial = DriveState(0.0, self.speed0, 0.0, self.torque0)
 
     def initial(self) -> DriveState:
-        """At t = 0: the operating point, no phase gained, no acceleration."""
-        return DriveState(0.0, self.speed0, 0.0, self.torque0)
+        """At t = 0: the operating point, no phase gained, no acceleration (always
+        the same object: a constant-speed step keeps it, see :meth:`step`)."""
+        return self._initial
+
+    def step(
+        self, state: DriveState, dt: float, speed: float | None, torque: float | None
+    ) -> DriveState:
+        """The drive after a step of dt (s) to ``speed`` (rad/s) and ``torque`` (N·m),
+        None: as they are. At the operating point with nothing given, ``state``
+        itself (the constant-speed model's steps cost nothing here)."""
+        if speed is None and torque is None and state is self._initial:
+            return state
+        return self.advance(
+            state, dt, state.speed if speed is None else float(speed),
+            state.torque if torque is None else float(torque),
+        )  # fmt: skip
+
+    def moves(self, state: DriveState) -> bool:
+        """Whether ``state`` is off the operating point (the run-up terms apply)."""
+        return state is not self._initial and not self.nominal(state)
 
     def advance(self, state: DriveState, dt: float, speed: float, torque: float) -> DriveState:
         """The drive after a step of dt (s) whose end speed is ``speed`` (rad/s) and

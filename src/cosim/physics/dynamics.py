@@ -225,7 +225,6 @@ class StructureStepper:
         self.dt = p.time_step
         self.drive = Drive(p.speed, p.torque, p.gear_speed / p.speed, p.gear_speed)
         self.drive_state: DriveState = self.drive.initial()
-        self._nominal_drive = self.drive_state  # (one object: a constant-speed step keeps it)
         self._at_speed: tuple = (None, None, None)  # (bearings, speed, model at that speed)
         self.integrator, self.modal = build_integrator(model)
         self._integrators = {self.dt: self.integrator}
@@ -274,7 +273,7 @@ class StructureStepper:
         """
         m = self.model
         self._bearings = bearings
-        self.drive_state = self._nominal_drive
+        self.drive_state = self.drive.initial()
         self._force.drive["phase"] = 0.0
         x0 = m.static.x if x0 is None else x0
         eta0 = self.modal.to_modal(m.mass, x0)
@@ -311,16 +310,9 @@ class StructureStepper:
         if dt not in self._integrators:
             self._integrators[dt] = build_integrator(self.model, dt)[0]
         integrator = self._integrators[dt]
-        ds = self.drive_state
-        if speed is None and torque is None and ds is self._nominal_drive:
-            drive = ds  # the constant-speed model: nothing of the drive moves
-        else:
-            drive = self.drive.advance(
-                ds, dt, ds.speed if speed is None else float(speed),
-                ds.torque if torque is None else float(torque),
-            )  # fmt: skip
+        drive = self.drive.step(self.drive_state, dt, speed, torque)
         weights = None
-        if drive is not self._nominal_drive and not self.drive.nominal(drive):
+        if self.drive.moves(drive):
             t = self.state.time + dt
             weights = np.array(
                 [1.0, *self.drive.unbalance_weights(t, drive), drive.torque - self.drive.torque0]

@@ -1070,7 +1070,7 @@ class SystemStepper:
 
         d = model.system.drive
         self.drive = Drive(d.speed, d.torque, 1.0, d.speed)  # (its ratio is unused here)
-        self.drive_state = self._nominal_drive = self.drive.initial()
+        self.drive_state = self.drive.initial()
         self._unbalance_shafts = model.unbalance_shafts()
         self._at_speed: tuple = (None, None, None)
         self._integrators = {}
@@ -1106,7 +1106,7 @@ class SystemStepper:
     def start(self, bearings) -> SystemOutputs:
         m = self.model
         self._bearings = bearings
-        self.drive_state = self._nominal_drive
+        self.drive_state = self.drive.initial()
         self._force.drive["phase"] = 0.0
         x0 = m.static.x
         eta0 = self.modal.to_modal(m.mass, x0)
@@ -1136,16 +1136,9 @@ class SystemStepper:
 
         dt = self.dt if dt is None else dt
         integrator = self.integrator(dt)
-        ds = self.drive_state
-        if speed is None and torque is None and ds is self._nominal_drive:
-            drive = ds  # the constant-speed model: nothing of the drive moves
-        else:
-            drive = self.drive.advance(
-                ds, dt, ds.speed if speed is None else float(speed),
-                ds.torque if torque is None else float(torque),
-            )  # fmt: skip
+        drive = self.drive.step(self.drive_state, dt, speed, torque)
         weights = None
-        if drive is not self._nominal_drive and not self.drive.nominal(drive):
+        if self.drive.moves(drive):
             t = self.state.time + dt
             w0 = self.drive.speed0
             weights = np.array([
