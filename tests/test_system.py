@@ -388,3 +388,27 @@ def test_a_shaft_without_an_axial_stop_is_refused_when_the_model_is_built():
     del data["bearings"][2]["axial_stiffness"]  # the output shaft's only stop
     with pytest.raises(InputError, match="zero or negative eigenvalue.*axial stop"):
         SystemModel(parse_system(data, source="my.toml"))
+
+
+def test_an_absurd_wheel_unbalance_is_refused_naming_the_wheel_and_its_eccentricity(tmp_path):
+    """m·e over the wheel's mass is an eccentricity; beyond ISO 1940's coarsest grade
+    (G 4000: e·speed <= 4 m/s) the model refuses it with the wheel's name, as the
+    paper's --unbalance (a 1e308 kg m unbalance failed the first step instead). The
+    paper's own unbalance passes, and --unbalance-scale names the user's file."""
+    data = tomllib.loads(PAPER.read_text())
+    SystemModel(parse_system(data, source="paper"))
+    wheel = next(w for w in data["wheels"] if w.get("unbalance"))
+    wheel["unbalance"] = 1e308
+    with pytest.raises(Exception) as refused:
+        SystemModel(parse_system(data, source="paper"))
+    message = str(refused.value)
+    assert f"[[wheels]] {wheel['name']}: unbalance 1e+308 kg m" in message
+    assert "eccentricity" in message and "G 4000" in message
+
+    done = subprocess.run(
+        [sys.executable, "-m", "cosim", "run", str(EXAMPLE), "--engine", "monolithic",
+         "--unbalance-scale", "1e4", "--periods", "1", "--out", str(tmp_path / "o")],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert str(EXAMPLE) in done.stderr and "eccentricity" in done.stderr

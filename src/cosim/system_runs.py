@@ -196,7 +196,15 @@ def variant_ssp_path(
     """The SSP of a variant (built once per content, :func:`cosim.system_cosim.system_ssp_path`)."""
     from cosim.system_cosim import system_ssp_path
 
-    return system_ssp_path(variant_file(path, bearing, unbalance_scale))
+    variant = variant_file(path, bearing, unbalance_scale)
+    try:
+        return system_ssp_path(variant)
+    except InputError as err:  # name the user's file and options, not the cache's copy
+        if variant == Path(path):
+            raise
+        swap = bearing or "as in the file"
+        label = f"{path} (--bearing {swap}, unbalances x {unbalance_scale:g})"
+        raise InputError(str(err).replace(str(variant), label)) from None
 
 
 def simulate_file(

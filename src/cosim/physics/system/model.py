@@ -365,6 +365,7 @@ class SystemModel:
         self.mesh_names = [m.name for m in system.meshes]
         self._layout()
         self._speeds()
+        self._check_unbalances()
         mass, stiffness = assemble(self.n_nodes, self._elements())
         pedestals = self._pedestals()
         self.mass, self.stiffness, self.mount_damping = add_pedestals(mass, stiffness, pedestals)
@@ -477,6 +478,23 @@ class SystemModel:
         kind = "mean" if mesh.stiffness.kind == "lumped" else mesh.stiffness.kind  # 1 slice
         return RatedSpurGearPair(**kw, stiffness_kind=kind,
                                  stiffness_value=mesh.stiffness.value)  # fmt: skip
+
+    def _check_unbalances(self) -> None:
+        """Each wheel's m·e (kg m) over its mass is a mass-centre eccentricity that
+        must be within the limit at its shaft's speed (cosim.limits.check_unbalance,
+        as the paper's --unbalance): an absurd one (e.g. 1e308 kg m) is refused here,
+        naming the wheel, instead of failing the first step."""
+        from cosim import limits
+
+        s = self.system
+        for w in s.wheels:
+            if w.unbalance:
+                mass = self.wheel_data(w.name)[0]
+                limits.check_unbalance(
+                    w.unbalance / mass, self.shaft_speed[w.shaft],
+                    option=f"{s.path or s.name}: [[wheels]] {w.name}: unbalance "
+                    f"{w.unbalance!r} kg m on its {mass:.4g} kg: eccentricity",
+                )  # fmt: skip
 
     def _sections(self, shaft, sec) -> HollowSection:
         m = shaft.material
