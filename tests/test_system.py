@@ -78,7 +78,9 @@ def test_non_positive_section_length_is_refused():
     data = paper_dict()
     data["shafts"][0]["sections"][0]["length"] = 0.0
     msgs = faults(data)
-    assert any("shafts[0] 'input', sections[0], key 'length'" in m and "> 0 m" in m for m in msgs)
+    assert any(
+        "shafts[0] 'input', sections[0], key 'length'" in m and "in (0, 100] m" in m for m in msgs
+    )
 
 
 def test_teeth_that_cannot_mesh_at_the_centre_distance_are_refused():
@@ -412,3 +414,30 @@ def test_an_absurd_wheel_unbalance_is_refused_naming_the_wheel_and_its_eccentric
     )  # fmt: skip
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert str(EXAMPLE) in done.stderr and "eccentricity" in done.stderr
+
+
+@pytest.mark.parametrize(
+    "where, key, value, expected",
+    [
+        (("shafts", 0, "sections", 0), "length", 1e308, "must be in (0, 100] m"),
+        (("shafts", 0, "sections", 0), "elements", 10**9, "an integer in [1, 1,000]"),
+        (("shafts", 0, "sections", 0), "element_size", 1e-300, "elements of the 0.16 m"),
+        (("meshes", 0), "slices", 10**9, "an integer in [1, 1,000]"),
+        (("bearings", 0), "clearance", 1e308, "100] m"),
+        (("wheels", 0), "z", -1e308, "[-100, 100] m"),
+    ],
+)
+def test_absurd_sizes_are_refused_naming_the_key_and_the_limit(where, key, value, expected):
+    """Lengths beyond cosim.limits.MAX_LENGTH (100 m) and element, slice counts beyond
+    their limits are refused at the key, with the range: 1e308 m sections and 10**9
+    elements or slices passed `cosim system check` and then failed or ran out of memory
+    in the model."""
+    data = paper_dict()
+    table = data
+    for step in where:
+        table = table[step]
+    if key == "element_size":
+        table.pop("elements", None)
+    table[key] = value
+    msgs = faults(data)
+    assert any(f"key '{key}'" in m and expected in m for m in msgs), msgs

@@ -71,7 +71,7 @@ def test_ball_and_roller_keys_give_the_rolling_bearing_in_si_units():
 @pytest.mark.parametrize(
     ("keys", "key", "text"),
     [
-        ({**BALL, "elements": 2}, "elements", "an integer >= 3"),
+        ({**BALL, "elements": 2}, "elements", "an integer in [3, 1,000]"),
         ({**BALL, "pitch_diameter": 0.01}, "pitch_diameter", "must be > element_diameter"),
         ({**BALL, "contact_angle": 90.0}, "contact_angle", "in [0, 90) degrees"),
         ({**BALL, "clearance": 0.02}, "clearance", "|clearance| < element_diameter"),

@@ -33,6 +33,14 @@ MAX_UNBALANCE_VELOCITY = 4.0
 #: geared turbomachinery pinions turn at about 6,000 rad/s; far beyond it the time step
 #: (a mesh period / 32) underflows and a run fails with a message about something else
 MAX_SPEED = 1.0e5
+#: system-file sizes: a length in metres (no gearbox dimension comes near; the paper's
+#: shafts are 0.16 m), Timoshenko elements per shaft section (the paper's 32 a shaft),
+#: mesh slices (20), steps per mesh period (32), rolling elements of a bearing
+MAX_LENGTH = 100.0
+MAX_SECTION_ELEMENTS = 1_000
+MAX_SLICES = 1_000
+MAX_STEPS_PER_MESH_PERIOD = 10_000
+MAX_ROLLING_ELEMENTS = 1_000
 #: the largest relative interface tolerance a run accepts (1 % of the clearance)
 MAX_TOLERANCE = 1e-2
 

@@ -29,7 +29,13 @@ from pathlib import Path
 import tomllib
 
 from cosim.errors import InputError
-from cosim.limits import MAX_SPEED
+from cosim.limits import (
+    MAX_ROLLING_ELEMENTS,
+    MAX_SECTION_ELEMENTS,
+    MAX_SLICES,
+    MAX_SPEED,
+    MAX_STEPS_PER_MESH_PERIOD,
+)
 
 try:
     import tomllib
@@ -285,7 +291,15 @@ class _Table:
 
     def number(self, key, unit, low=None, high=None, *, low_open=True, high_open=True,
                default=_MISSING):  # fmt: skip
-        """A finite float in the range (low, high) (open/closed by low_open, high_open)."""
+        """A finite float in the range (low, high) (open/closed by low_open, high_open).
+        A length (unit m) is within ±limits.MAX_LENGTH where no bound is given."""
+        if unit == "m":
+            from cosim.limits import MAX_LENGTH
+
+            if high is None:
+                high, high_open = MAX_LENGTH, False
+            if low is None:
+                low, low_open = -MAX_LENGTH, False
         value = self.data.get(key, _MISSING)
         if value is _MISSING:
             if default is _MISSING:
@@ -310,15 +324,18 @@ class _Table:
             return None
         return value
 
-    def integer(self, key, low, default=_MISSING):
+    def integer(self, key, low, high=None, default=_MISSING):
+        """An integer in [low, high] (high None: no upper bound)."""
+        valid = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high:,}]"
         value = self.data.get(key, _MISSING)
         if value is _MISSING:
             if default is _MISSING:
-                self.fault(key, f"is required (an integer >= {low})")
+                self.fault(key, f"is required ({valid})")
                 return None
             return default
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            self.fault(key, f"= {value!r} is out of range: must be an integer >= {low}")
+        bad = isinstance(value, bool) or not isinstance(value, int) or value < low
+        if bad or (high is not None and value > high):
+            self.fault(key, f"= {value!r} is out of range: must be {valid}")
             return None
         return value
 
@@ -519,8 +536,13 @@ def parse_system(data: dict, source: str = "<system>", path: Path | None = None)
                     size = st.number("element_size", "m", 0)
                     n = None if size is None or length is None else max(
                         1, math.ceil(length / size - 1e-9))  # fmt: skip
+                    if n is not None and n > MAX_SECTION_ELEMENTS:
+                        st.fault("element_size", f"= {size!r} m makes {n:,} elements of "
+                                 f"the {length:g} m section, beyond "
+                                 f"{MAX_SECTION_ELEMENTS:,}")  # fmt: skip
+                        n = None
                 else:
-                    n = st.integer("elements", 1, default=8)
+                    n = st.integer("elements", 1, MAX_SECTION_ELEMENTS, default=8)
                 sections.append(_build(Section, length, do, di, n))
         ok = None not in sections and sections
         shafts.append(_build(Shaft, sname, material, z_start, tuple(sections) if ok else None))
@@ -678,7 +700,7 @@ def parse_system(data: dict, source: str = "<system>", path: Path | None = None)
         centre = t.number("centre_distance", "m", 0, default=None)
         angle = t.number("angle", "degrees", default=0.0)
         stiffness = _mesh_stiffness(t)
-        slices = t.integer("slices", 1, default=20)
+        slices = t.integer("slices", 1, MAX_SLICES, default=20)
         if stiffness is not None and stiffness.kind == "lumped":
             if t.has("slices") and slices != 1:
                 t.fault("slices", "a lumped mesh stiffness is one point at the mid-plane: "
@@ -738,7 +760,7 @@ def parse_system(data: dict, source: str = "<system>", path: Path | None = None)
     load = _build(Load, sname, z)
     t = single("solver", SOLVER_KEYS)
     solver = Solver(
-        t.integer("steps_per_mesh_period", 2, default=32),
+        t.integer("steps_per_mesh_period", 2, MAX_STEPS_PER_MESH_PERIOD, default=32),
         t.number("damping_ratio", "", 0, 1, low_open=False, default=0.03),
         t.boolean("gravity", False),
     )
@@ -820,7 +842,7 @@ def _rolling(t: _Table, model: str):
     bearing's keys and its cage angle at t = 0 (rad); (None, 0) on a fault."""
     from cosim.physics.rolling_bearing import RollingBearing
 
-    z = t.integer("elements", 3)
+    z = t.integer("elements", 3, MAX_ROLLING_ELEMENTS)
     d = t.number("element_diameter", "m", 0)
     dp = t.number("pitch_diameter", "m", 0)
     if d is not None and dp is not None and not dp > d:
