@@ -12,12 +12,16 @@ from references import MONOLITHIC_EQUALITY_BOUND
 from cosim.errors import InputError
 from cosim.master.components import PhysicsStructure, physics_bearings
 from cosim.master.convergence import (
+    LONG_PERIOD_MAX_STEPS,
     MultiPeriodPredictor,
     PeriodicPredictor,
     Predictor,
     QuadraticConvergence,
     ResidualCriterion,
     ScaledCriterion,
+    StagedPredictor,
+    common_period,
+    excitation_predictor,
 )
 from cosim.master.coupling import COUPLINGS, make_coupling
 from cosim.master.master import CoSimulation
@@ -291,6 +295,74 @@ def test_multi_period_predictor_interpolates_a_period_of_no_whole_number_of_step
     assert np.array_equal(multi.predict(0.5), u(299))
     with pytest.raises(ValueError, match="periods"):
         MultiPeriodPredictor([0.5])
+
+
+def test_common_period_is_the_least_common_multiple_of_rational_periods():
+    """Closed forms: the double reduction's stages (32 and 32·67/21 steps) repeat
+    together after 67 · 32 = 21 · (32·67/21) = 2144 steps; the paper's mesh and
+    pinion revolution (26 teeth) after 832; 32 and 45.5 after lcm(64, 91)/2 = 2912.
+    Beyond the history limit (the double reduction with its 23-tooth input shaft:
+    23 · 67 · 32 = 49312 steps): None."""
+    assert common_period([32.0, 32 * 67 / 21]) == pytest.approx(2144.0, abs=1e-9)
+    assert common_period([32.0, 26 * 32.0]) == 832.0
+    assert common_period([32.0, 45.5]) == pytest.approx(2912.0, abs=1e-9)
+    assert 23 * 67 * 32 > LONG_PERIOD_MAX_STEPS
+    assert common_period([32.0, 32 * 67 / 21, 23 * 32.0]) is None
+    assert common_period([32.0, 32 * 67 / 21, 23 * 32.0], max_steps=50000) == pytest.approx(49312)
+
+
+def _combination_tones(t1: float, t2: float, k: int) -> np.ndarray:
+    """Two meshes' periodic motions, their product (the combination tones m f1 + n f2
+    a coupled, non-linear train makes) and a linear drift, at step k."""
+    p1 = np.array([np.sin(2 * np.pi * k / t1), abs(np.sin(np.pi * k / t1))])  # kinks too
+    p2 = np.array([np.cos(2 * np.pi * k / t2), np.cos(4 * np.pi * k / t2) ** 3])
+    return p1 + p2 + 0.5 * p1 * p2[::-1] + 1e-3 * k
+
+
+def test_excitation_predictor_removes_the_combination_tones_of_two_meshes():
+    """With the common period of the two meshes kept (2144 + 32 + 2 steps of history)
+    the prediction of a motion with combination tones is exact; the multi-period
+    extrapolation of the mesh periods, which removes each mesh's own harmonics only,
+    is off by a tenth of the amplitude. Before that history it is that extrapolation,
+    exactly."""
+    t1, t2 = 32.0, 32 * 67 / 21
+    staged, multi = excitation_predictor([t2, t1]), MultiPeriodPredictor([t1, t2])
+    assert isinstance(staged, StagedPredictor)
+    n = 2144 + 32 + 2  # values of history the long prediction needs: u(0) … u(n - 1)
+    for pred in (staged, multi):
+        pred.reset(_combination_tones(t1, t2, 0))
+    for k in range(1, n + 1):
+        for pred in (staged, multi):
+            pred.accept(_combination_tones(t1, t2, k), 1e-5)
+        if k == n - 3:  # (the history holds k + 1 values) one short of the long one
+            assert np.array_equal(staged.predict(1e-5), multi.predict(1e-5))
+    exact = _combination_tones(t1, t2, n + 1)
+    assert np.allclose(staged.predict(1e-5), exact, rtol=0, atol=1e-12)
+    assert np.max(np.abs(multi.predict(1e-5) - exact)) > 1e-2
+
+
+def test_excitation_predictor_of_one_mesh_removes_the_driving_shafts_revolution():
+    """One mesh (32 steps) modulated by the driving shaft's revolution (26 mesh
+    periods, an unbalance's sidebands): exact after 832 + 32 + 2 steps, where the
+    periodic predictor of the mesh period is not; without a revolution, or with one
+    of no common period within the limit, it is that periodic predictor."""
+
+    def u(k):
+        mesh = np.array([np.sin(2 * np.pi * k / 32), abs(np.cos(np.pi * k / 32))])
+        return mesh * (1 + 0.3 * np.sin(2 * np.pi * k / 832)) + 2e-3 * k
+
+    staged, periodic = excitation_predictor([32.0], 832.0), PeriodicPredictor(32)
+    for pred in (staged, periodic):
+        pred.reset(u(0))
+    n = 832 + 32 + 2
+    for k in range(1, n + 1):
+        for pred in (staged, periodic):
+            pred.accept(u(k), 1.0)
+    assert np.allclose(staged.predict(1.0), u(n + 1), rtol=0, atol=1e-12)
+    assert np.max(np.abs(periodic.predict(1.0) - u(n + 1))) > 1e-5  # (4e-5: the slow
+    # modulation is nearly a quadratic drift over two mesh periods)
+    assert type(excitation_predictor([32.0])) is PeriodicPredictor
+    assert type(excitation_predictor([32.0], 832.5 + 1 / 3)) is PeriodicPredictor
 
 
 def test_aitken_keeps_converging_without_halving_steps_over_a_thousand_steps(model):

@@ -41,7 +41,7 @@ from cosim.cosimulation import (
 )
 from cosim.errors import CosimError, InputError
 from cosim.io.ssp import load_system
-from cosim.master.convergence import PeriodicPredictor
+from cosim.master.convergence import excitation_predictor
 from cosim.master.coupling import make_coupling
 from cosim.master.fmu_components import FMUInstance, FMUStructure
 from cosim.master.master import (
@@ -244,7 +244,8 @@ class CoupledSystem:
         z1 = int(get("teeth_pinion"))
         self.dt = 2 * np.pi / (abs(run.speeds[0]) * z1) / steps_per_period
         bearings, _, timed = bearing_setup(run, structure, self.dt)
-        predictor = PeriodicPredictor(steps_per_period) if algo.iterative else None
+        revolution = steps_per_period * z1
+        predictor = excitation_predictor([steps_per_period], revolution) if algo.iterative else None
         if run.params.get("equilibrium_from_inputs"):
             forces = coupled_static_equilibrium(structure, bearings, run.clearances).forces
         else:  # a structure FMU without the parameter: its own static state

@@ -44,6 +44,7 @@ from cosim.io.recorder import RunRecorder
 from cosim.master.convergence import (
     MultiPeriodPredictor,
     PeriodicPredictor,
+    excitation_predictor,
     velocity_scales,
 )
 from cosim.master.coupling import make_coupling
@@ -269,7 +270,7 @@ def _run(
 
         extra.update(profile_summary(profile, h, steps))
         extra["bearing_omega_driven"] = drive.driven
-    master = setup.master(algo, tolerance, spp)
+    master = setup.master(algo, tolerance, spp, constant_speed=profile is None)
     extra["bearing_stepped"] = [inst in timed for inst in binst]
     t0 = time.perf_counter()
     t = 0.0
@@ -351,6 +352,7 @@ class SystemSetup:
         timed: the bearing FMUs the master steps (a rolling bearing's cage,
             :func:`~cosim.master.master.follows_its_own_time`).
         mesh_periods: each mesh's period in Newmark steps (the predictor's).
+        revolution: the driving shaft's revolution in Newmark steps (the predictor's).
         springs, k_spring, c_spring: the spring bearings' indices, K (N/m) and
             C (N s/m), (S, 2, 2).
     """
@@ -363,6 +365,7 @@ class SystemSetup:
     jacobians: list[str]
     timed: list
     mesh_periods: list[float]
+    revolution: float
     springs: list[int]
     k_spring: np.ndarray
     c_spring: np.ndarray
@@ -379,15 +382,18 @@ class SystemSetup:
             )
         return forces
 
-    def master(self, algo, tolerance: float, steps_per_period: int) -> CoSimulation:
-        """The master of the run. One mesh: the motion repeats with the mesh period,
-        the periodic predictor's guess (``steps_per_period``). Several: it does not
-        (stage periods are incommensurate, and no whole number of steps); the
-        multi-period extrapolation removes each stage's period (the double reduction:
-        2.63 instead of 2.75 coupling iterations a step; the quadratic extrapolation
-        took 2.68, the fastest mesh's periodic predictor alone 3.06)."""
+    def master(
+        self, algo, tolerance: float, steps_per_period: int, constant_speed: bool = True
+    ) -> CoSimulation:
+        """The master of the run, with the predictor of
+        :func:`~cosim.master.convergence.excitation_predictor` at a constant speed
+        (the mesh and driving-shaft periods). On a speed profile the periods change:
+        one mesh, the periodic predictor (``steps_per_period``); several, the
+        multi-period extrapolation of the mesh periods."""
         predictor = None
-        if algo.iterative and len(self.mesh_periods) == 1:
+        if algo.iterative and constant_speed and self.mesh_periods:
+            predictor = excitation_predictor(self.mesh_periods, self.revolution)
+        elif algo.iterative and len(self.mesh_periods) == 1:
             predictor = PeriodicPredictor(steps_per_period)
         elif algo.iterative and len(self.mesh_periods) > 1:
             predictor = MultiPeriodPredictor(self.mesh_periods)
@@ -422,8 +428,9 @@ def system_setup(model, system, sinst, binst, roles, h: float) -> SystemSetup:
     k_spring = np.array([system.bearings[i].stiffness for i in springs], float).reshape(-1, 2, 2)
     c_spring = np.array([system.bearings[i].damping for i in springs], float).reshape(-1, 2, 2)
     mesh_periods = [model.mesh_period(m) / h for m in range(len(system.meshes))]
+    revolution = 2 * np.pi / (abs(system.drive.speed) * h)
     return SystemSetup(structure, film, clearances, speeds, bearings, jacobians, timed,
-                       mesh_periods, springs, k_spring, c_spring)  # fmt: skip
+                       mesh_periods, revolution, springs, k_spring, c_spring)  # fmt: skip
 
 
 def system_ssp_path(system_file: Path | str) -> Path:

@@ -289,8 +289,102 @@ class MultiPeriodPredictor(Predictor):
         self._ring[self._last] = u
         self._count = min(self._count + 1, self._size)
 
+    def ready(self, dt: float) -> bool:
+        """Whether the history at step size dt (s) is long enough for the prediction."""
+        return (self._dt is None or dt == self._dt) and self._count >= self._size
+
     def predict(self, dt: float) -> np.ndarray:
-        if (self._dt is not None and dt != self._dt) or self._count < self._size:
+        if not self.ready(dt):
             return super().predict(dt)
         rows = (self._last - self._lags) % self._size
         return self._coef @ self._ring[rows]
+
+
+#: the longest common excitation period (steps) a predictor keeps history for:
+#: 8192 steps of the interface (24 values for six bearings: 1.6 MB)
+LONG_PERIOD_MAX_STEPS = 8192
+
+
+def common_period(periods, max_steps: float = LONG_PERIOD_MAX_STEPS) -> float | None:
+    """The shortest whole multiple of the first period that is a whole multiple of
+    every period too (within 1e-6 of a period), if it is at most ``max_steps``; else None.
+
+    Args: periods in steps (the first: the fastest mesh's, a whole number of steps).
+    """
+    first = float(periods[0])
+    n = 1
+    while n * first <= max_steps:
+        lag = n * first
+        if all(abs(lag / p - round(lag / p)) <= 1e-6 for p in periods):
+            return lag
+        n += 1
+    return None
+
+
+class StagedPredictor(Predictor):
+    """The first of several predictors whose history is complete predicts.
+
+    A long-period extrapolation (:class:`MultiPeriodPredictor` over a common period
+    of the excitation) needs that period's history first; until then the next
+    stage predicts. Every stage sees every accepted step.
+
+    Args:
+        stages: MultiPeriodPredictors, longest history first; then the last stage,
+            any :class:`Predictor`, which predicts when none is ready.
+    """
+
+    def __init__(self, *stages: Predictor) -> None:
+        super().__init__(order=2)
+        self.stages = stages
+
+    def reset(self, u: np.ndarray) -> None:
+        for stage in self.stages:
+            stage.reset(u)
+
+    def accept(self, u: np.ndarray, dt: float) -> None:
+        for stage in self.stages:
+            stage.accept(u, dt)
+
+    def predict(self, dt: float) -> np.ndarray:
+        for stage in self.stages[:-1]:
+            if stage.ready(dt):
+                return stage.predict(dt)
+        return self.stages[-1].predict(dt)
+
+
+def excitation_predictor(mesh_periods, revolution: float | None = None) -> Predictor:
+    """The interface predictor for a gear train at constant speed.
+
+    The journal motion repeats with each mesh's period, and it is modulated by the
+    shafts' revolutions (unbalance) and, with several meshes, by their combination
+    tones (m f_1 + n f_2), which no product of single-period differences removes.
+    All of it repeats with a common period of the meshes and the driving shaft's
+    revolution (the paper's pinion revolution, 26 mesh periods); with several meshes
+    whose common period with the driving shaft is too long, a common period of the
+    meshes (the double reduction: the intermediate shaft's revolution, 67 periods of
+    the fastest mesh). Once that period's history is kept, the prediction removes it
+    and the fastest mesh's period (:class:`MultiPeriodPredictor` on [P, T]); before,
+    :class:`PeriodicPredictor` (one mesh) or :class:`MultiPeriodPredictor` on the
+    mesh periods. At steady state that guess is so close that a Newton step on the
+    bearings' tangents lands within tolerance: the paper case takes 1.0 coupling
+    iteration a step there (1.70 with the mesh period only), the double reduction
+    1.7 over 256 periods instead of 2.63.
+
+    Args:
+        mesh_periods: each mesh's period in steps (the fastest: a whole number).
+        revolution: the driving shaft's revolution in steps (None: not used).
+    """
+    mesh_periods = sorted(float(p) for p in mesh_periods)
+    fastest = mesh_periods[0]
+    if len(mesh_periods) == 1:
+        base: Predictor = PeriodicPredictor(round(fastest))
+    else:
+        base = MultiPeriodPredictor(mesh_periods)
+    lag = None
+    if revolution is not None:
+        lag = common_period([*mesh_periods, revolution])
+    if lag is None and len(mesh_periods) > 1:
+        lag = common_period(mesh_periods)
+    if lag is None or lag <= max(mesh_periods):
+        return base
+    return StagedPredictor(MultiPeriodPredictor([lag, fastest]), base)
