@@ -110,6 +110,14 @@ from cosim.stepping import STEP_MATCH, communication_sub_steps  # noqa: E402
 release(__file__, _ADDED)
 
 _PAPER = SystemParameters()
+_WIDTH = len(BEARING_INPUT_FIELDS)
+#: the flat bearing-input indices (b * width + j) in field-major order: the forces
+#: (4, 2), K (4, 2, 2), C (4, 2, 2), evaluation positions and velocities (4, 2) each
+_FIELD_MAJOR = np.array(
+    [b * _WIDTH + j for lo, hi in ((0, 2), (2, 6), (6, 10), (10, 12), (12, 14))
+     for b in range(N_BEARINGS) for j in range(lo, hi)]
+)  # fmt: skip
+_ALL_INPUTS = np.arange(N_BEARINGS * _WIDTH)
 
 
 class GearShaftStructure(Fmi2Slave):
@@ -195,6 +203,9 @@ class GearShaftStructure(Fmi2Slave):
         names += [name for name, _, _ in STRUCTURE_OUTPUTS[:6]]
         ports.output_block({n: i for i, n in enumerate(names)}, self._output_list)
         self._listed = (None, [])  # (StepOutputs, its values in block order)
+        self._block = np.zeros(len(names))  # (the block's values before the list)
+        self._lin = (-1, None, None)  # (inputs version, inputs array, BearingLinearisation)
+        self._all_plan = None  # the setReal plan that sets every bearing input in order
         self.ports = ports
 
     # -- variable access ---------------------------------------------------
@@ -227,6 +238,13 @@ class GearShaftStructure(Fmi2Slave):
 
     def _store_inputs(self, flat_indices, values) -> None:
         self._inputs_version += 1
+        if flat_indices is self._all_plan or (
+            self._all_plan is None and np.array_equal(flat_indices, _ALL_INPUTS)
+        ):  # the master's setReal of every input: a new array (no fancy store)
+            self._all_plan = flat_indices
+            self._u = np.array(values, dtype=float).reshape(self._u.shape)
+            self._set = self._all_set
+            return
         flat_indices = np.asarray(flat_indices)
         self._u.flat[flat_indices] = values
         if self._set is not self._all_set:  # (once all are set, the shared all-true mask)
@@ -238,10 +256,13 @@ class GearShaftStructure(Fmi2Slave):
         """Journal motion per bearing, mesh force, TE, wheel motion (block order)."""
         out = self._started().outputs
         if self._listed[0] is not out:
-            pos, vel = out.position.tolist(), out.velocity.tolist()
-            values = [v for b in range(N_BEARINGS) for v in (*pos[b], *vel[b])]
-            values += [out.mesh_force, out.transmission_error, *out.wheel_motion.ravel().tolist()]
-            self._listed = (out, values)
+            block = self._block
+            motion = block[: 4 * N_BEARINGS].reshape(N_BEARINGS, 4)
+            motion[:, :2], motion[:, 2:] = out.position, out.velocity
+            block[4 * N_BEARINGS] = out.mesh_force
+            block[4 * N_BEARINGS + 1] = out.transmission_error
+            block[4 * N_BEARINGS + 2 :] = out.wheel_motion.ravel()
+            self._listed = (out, block.tolist())
         return self._listed[1]
 
     def _journal_getter(self, b, j):
@@ -334,14 +355,22 @@ class GearShaftStructure(Fmi2Slave):
         return self._stepper
 
     def _linearisation(self) -> BearingLinearisation:
-        u, take = self._u, np.ascontiguousarray  # copies (the step may keep them), as
-        return BearingLinearisation(  # the compiled step takes them: no conversion there
-            force=take(u[:, 0:2]),
-            stiffness=take(u[:, 2:6]).reshape(N_BEARINGS, 2, 2),
-            damping=take(u[:, 6:10]).reshape(N_BEARINGS, 2, 2),
-            position=take(u[:, 10:12]),
-            velocity=take(u[:, 12:14]),
-        )
+        """The bearing inputs as the step takes them, once per set of inputs: views of
+        one new array in field-major order (C-contiguous: no conversion in the compiled
+        step; new: a step may keep them while the inputs change)."""
+        version, inputs, lin = self._lin
+        if version != self._inputs_version or inputs is not self._u:
+            g = self._u.reshape(-1)[_FIELD_MAJOR]
+            n = N_BEARINGS
+            lin = BearingLinearisation(
+                force=g[0 : 2 * n].reshape(n, 2),
+                stiffness=g[2 * n : 6 * n].reshape(n, 2, 2),
+                damping=g[6 * n : 10 * n].reshape(n, 2, 2),
+                position=g[10 * n : 12 * n].reshape(n, 2),
+                velocity=g[12 * n :].reshape(n, 2),
+            )
+            self._lin = (self._inputs_version, self._u, lin)
+        return lin
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None) -> None:
         self._refuse_second_initialisation("fmi2SetupExperiment")

@@ -119,11 +119,15 @@ def test_summary_reports_coupling_statistics(runs):
     assert floor <= s["fmi_calls_per_step"] < floor + 4
     assert s["rejected_steps"] == 0  # the paper's case needs no cut step
     # 4 bearings per evaluation round: the predictor round, then one after every
-    # structure step except those accepted on Newton's quadratic prediction
-    assert s["bearing_evaluations_per_step"] >= 8
+    # structure step except those accepted on Newton's quadratic prediction (from the
+    # last residual, or, for the first update, from the update itself: at most three
+    # steps in four)
+    assert s["bearing_evaluations_per_step"] >= 4 * 1.25
     assert 0 < s["quadratic_accepts_per_step"] < 1
+    assert 0 <= s["update_accepts_per_step"] <= 0.75
+    accepted = s["quadratic_accepts_per_step"] + s["update_accepts_per_step"]
     assert s["bearing_evaluations_per_step"] == pytest.approx(
-        4 * (1 + s["structure_steps_per_step"] - s["quadratic_accepts_per_step"]), rel=1e-9
+        4 * (1 + s["structure_steps_per_step"] - accepted), rel=1e-9
     )
     assert s["initial_force_mismatch"] < 1e-9  # the FMUs start in the coupled equilibrium
 

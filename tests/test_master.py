@@ -20,6 +20,7 @@ from cosim.master.convergence import (
     ResidualCriterion,
     ScaledCriterion,
     StagedPredictor,
+    UpdateConvergence,
     common_period,
     excitation_predictor,
 )
@@ -432,3 +433,28 @@ def test_a_step_retried_after_a_bearing_failure_starts_from_the_same_time(model)
             # the predictor's history holds the two half steps, spaced h/2
             assert master.predictor._dt == h / 2
     assert master.stats.rejected_steps == 1 and not structure.armed
+
+
+def test_update_convergence_predicts_the_residual_quadratic_in_the_update():
+    """r = M d² observed (M = 50): an update whose predicted residual M d² is below a
+    tenth of the tolerance goes unconfirmed, one above does not; never more than three
+    steps in a row, and not before eight observations."""
+    tol = 1e-9
+    conv = UpdateConvergence(tol)
+    for _ in range(7):
+        conv.observe(1e-5, 50 * 1e-10)
+    small = np.sqrt(0.1 * tol / 50) * 0.99  # M d² just below 0.1 tol
+    assert not conv.below(small)  # seven observations: not yet
+    conv.observe(1e-5, 50 * 1e-10)
+    assert [conv.below(small) for _ in range(4)] == [True, True, True, False]
+    conv.observe(small, 50 * small**2)  # the confirmed step
+    assert conv.below(small)
+    assert not conv.below(small * 1.02)  # M d² just above 0.1 tol
+    # a larger curvature seen once governs the memory
+    conv.observe(1e-5, 500 * 1e-10)
+    assert not conv.below(small)
+    # residuals at rounding level are not observations
+    fresh = UpdateConvergence(tol)
+    for _ in range(8):
+        fresh.observe(1e-5, 1e-16)
+    assert not fresh.below(1e-12)

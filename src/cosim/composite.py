@@ -324,6 +324,7 @@ class CoupledSystem:
                     "predictor": m.predictor,
                     "coupling": m.coupling,
                     "quadratic": m.quadratic,
+                    "first_update": m.first_update,
                     "step_control": m.step_control,
                     "last_forces": m.last_forces,
                     "last_iterations": m.last_iterations,
@@ -353,6 +354,7 @@ class CoupledSystem:
         m = self.master
         m.predictor, m.coupling = saved["predictor"], saved["coupling"]
         m.quadratic = saved["quadratic"]
+        m.first_update = saved.get("first_update", m.first_update)
         m.step_control = saved["step_control"]
         m.last_forces, m.last_iterations = saved["last_forces"], saved["last_iterations"]
         time, iterations, forces, motion, mesh_force, te = state["outputs"]

@@ -47,6 +47,7 @@ from cosim.master.convergence import (
     QuadraticConvergence,
     ResidualCriterion,
     ScaledCriterion,
+    UpdateConvergence,
     velocity_scales,
 )
 from cosim.master.coupling import Coupling
@@ -89,6 +90,7 @@ class MasterStatistics:
     iterations_max: int = 0
     rejected_steps: int = 0
     quadratic_accepts: int = 0
+    update_accepts: int = 0
     tangent_refreshes: int = 0
     bearing_calls: int = 0
     structure_calls: int = 0
@@ -105,6 +107,7 @@ class MasterStatistics:
             "coupling_iterations_max": self.iterations_max,
             "rejected_steps": self.rejected_steps,
             "quadratic_accepts_per_step": self.quadratic_accepts / steps,
+            "update_accepts_per_step": self.update_accepts / steps,
             "tangent_refreshes_per_step": self.tangent_refreshes / steps,
             "bearing_evaluations_per_step": self.bearing_calls / steps,
             "structure_steps_per_step": self.structure_calls / steps,
@@ -155,6 +158,7 @@ class CoSimulation:
         self.predictor = predictor or Predictor(order=coupling.predictor_order)
         self.residual = ResidualCriterion(self.clearances)
         self.quadratic = QuadraticConvergence(tolerance)
+        self.first_update = UpdateConvergence(tolerance)
         self._criteria: dict[float, ScaledCriterion] = {}
         self.stats = MasterStatistics()
         self.last_forces = np.zeros((len(bearings), 2))
@@ -315,17 +319,25 @@ class CoSimulation:
         current = self._tangents_current()  # (quadratic convergence needs exact tangents)
         for iteration in range(1, self.max_iterations + 1):
             u_out = self._structure_step(saved, t, h, evals, u, restore=iteration > 1)
-            if previous is not None and current and self.quadratic.next_below(previous):
+            if current and (
+                (previous is not None and self.quadratic.next_below(previous))
+                or (iteration == 1 and self._first_update_below(u, u_out, h))
+            ):
                 # Quadratic regime: this step applied a correction whose own
                 # residual is predicted far below tolerance. Accept; the film
                 # forces are the linearisation at u_out (exact to that residual).
                 self.last_forces = _linearised_forces(evals, u, u_out)
-                self.stats.quadratic_accepts += 1
+                if iteration == 1:
+                    self.stats.update_accepts += 1
+                else:
+                    self.stats.quadratic_accepts += 1
                 return iteration
             u_next, evals_next = self._evaluate_toward(u, u_out)
             measure = self.residual.residual(evals, u, u_next, evals_next, h)
             if previous is not None and current:
                 self.quadratic.observe(previous, measure)
+            if iteration == 1 and current and u_next is u_out:
+                self.first_update.observe(self._update, measure)
             if measure <= self.tolerance and u_next is u_out:
                 self.last_forces = evals_next[:, :2].copy()
                 return iteration
@@ -335,6 +347,12 @@ class CoSimulation:
             previous = measure if u_next is u_out else None
             u, evals = u_next, evals_next
         self._not_converged(saved, t, h, measure)
+
+    def _first_update_below(self, u: np.ndarray, u_out: np.ndarray, h: float) -> bool:
+        """Whether the residual after the step's first update u → u_out is predicted
+        below tolerance (:class:`~cosim.master.convergence.UpdateConvergence`)."""
+        self._update = self.criterion(h).measure((u_out - u).ravel())
+        return self.first_update.below(self._update)
 
     def _fixed_point(self, saved, t: float, h: float, u: np.ndarray, evals: np.ndarray) -> int:
         """Aitken / IQN-ILS: constant forces per structure step; the coupling
