@@ -21,7 +21,9 @@ columns of q = 0, 2, 4, 8 earlier time steps reused.
 First (``--ratios-only``: only this), the figures of issue 24 and issue 19 item 7:
 the cost of a run through the FMUs against the monolithic run of the same system,
 for the paper case and the double-reduction example, per step (the stepping
-wall time each summary gives, medians of interleaved repeats in this process)
+wall time each summary gives, ``stepping_wall_time_s``: the loop over the steps
+and their recording, without the model build, FMU loading or static state;
+medians of interleaved repeats in this process)
 and for whole ``cosim run`` processes (start-up, FMU loading and the static
 state included; paired runs, the median of the pair ratios of user + system
 CPU seconds, which a loaded machine disturbs less than wall time; wall too).
@@ -81,9 +83,10 @@ def fmu_ratios(periods: int, repeats: int, process_pairs: int) -> None:
                     c0 = time.process_time()  # (the FMUs run in this process)
                     s = fn(Path(tmp) / f"{key}{k}")
                     cpus[key].append(time.process_time() - c0)
-                    walls[key].append(s["wall_time_s"])
+                    walls[key].append(s["stepping_wall_time_s"])
                     if key == "fmus":
                         iterations, steps = s["coupling_iterations_mean"], s["steps"]
+                        evaluations = s["bearing_evaluations_per_step"]
             cpu, wall = [], []
             for k in range(process_pairs):
                 pair = []
@@ -97,10 +100,12 @@ def fmu_ratios(periods: int, repeats: int, process_pairs: int) -> None:
         fc, mc = statistics.median(cpus["fmus"]), statistics.median(cpus["mono"])
         fw, mw = statistics.median(walls["fmus"]), statistics.median(walls["mono"])
         print(
-            f"{label:16s} through the FMUs / monolithic: per step {fc / mc:.2f}x CPU "
-            f"({fc / steps * 1e6:.0f} / {mc / steps * 1e6:.0f} us a step; the run's CPU time "
-            f"in this process, set-up included), {fw / mw:.2f}x stepping wall; {steps} steps, "
-            f"{iterations:.2f} coupling iterations a step, medians of {repeats}. Whole "
+            f"{label:16s} through the FMUs / monolithic: per step {fw / mw:.2f}x "
+            f"({fw / steps * 1e6:.0f} / {mw / steps * 1e6:.0f} us a step: the stepping wall "
+            f"time each summary gives, stepping_wall_time_s, the loop over the steps with "
+            f"their recording), {fc / mc:.2f}x the run's CPU time in this process (set-up "
+            f"included); {steps} steps, {iterations:.2f} coupling iterations and "
+            f"{evaluations:.2f} bearing evaluations a step, medians of {repeats}. Whole "
             f"process {statistics.median(cpu):.2f}x CPU, {statistics.median(wall):.2f}x wall "
             f"(medians of {process_pairs} paired cosim run processes)"
         )

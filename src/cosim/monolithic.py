@@ -12,6 +12,7 @@ up to 4 times); the results stay on the nominal time grid.
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -132,10 +133,12 @@ def _march(
 
     try:
         recorder.record_outputs(stepper.start(bearings))
+        t0 = time.perf_counter()  # (the steps only, as a co-simulation's master_wall_time_s)
         for _ in range(steps):
             iterations = control.advance(attempt, stepper.state.time, h)
             stepper.outputs.iterations = iterations  # the whole nominal step's
             recorder.record_outputs(stepper.outputs)
+        extra["stepping_wall_time_s"] = time.perf_counter() - t0
     except CosimError as err:
         extra.update(_control_figures(control))
         if isinstance(err, StepFailed):

@@ -295,6 +295,7 @@ def _run(
     calls = sum(inst.calls for inst in [sinst, *binst])
     stats["fmi_calls_per_step"] = calls / max(master.stats.steps, 1)
     stats["master_wall_time_s"] = time.perf_counter() - t0
+    stats["stepping_wall_time_s"] = stats["master_wall_time_s"]  # (named as monolithic's)
     extra.update(stats)
     return recorder.summary(**extra)
 

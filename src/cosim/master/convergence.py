@@ -20,6 +20,19 @@ def velocity_scales(clearances: np.ndarray, speeds: np.ndarray, h: float) -> np.
     return np.asarray(clearances, dtype=float) * np.maximum(np.abs(speeds), 2.0 / h)
 
 
+@njit
+def _scaled_max(change, scales) -> float:
+    """max_i |change_i| / scales_i (compiled; NaN if any is NaN, as numpy's max)."""
+    largest = -math.inf
+    for i in range(change.size):
+        r = abs(change[i]) / scales[i]
+        if r > largest or r != r:
+            largest = r
+            if r != r:
+                return r
+    return largest
+
+
 class ScaledCriterion:
     """|Δu_i| ≤ tolerance · scale_i for every interface component.
 
@@ -30,12 +43,12 @@ class ScaledCriterion:
     """
 
     def __init__(self, scales: np.ndarray, tolerance: float = 1e-9) -> None:
-        self.scales = np.asarray(scales, dtype=float)
+        self.scales = np.ascontiguousarray(scales, dtype=float).reshape(-1)
         self.tolerance = tolerance
 
     def measure(self, change: np.ndarray) -> float:
         """max |Δu_i| / scale_i (dimensionless)."""
-        return float(np.max(np.abs(change) / self.scales))
+        return _scaled_max(np.ascontiguousarray(change, dtype=float).reshape(-1), self.scales)
 
     def converged(self, change: np.ndarray) -> bool:
         return self.measure(change) <= self.tolerance
