@@ -262,12 +262,16 @@ def _positions(idx: list[int]) -> list[int] | slice:
 def _plan(cache: dict, vrs: list[int], index: dict[int, int], make):
     """``make([index[vr] for vr in vrs])`` if every vr is in ``index``, else None;
     remembered per value-reference list (up to _MAX_PLANS lists)."""
+    last = cache.get(None)
+    if last is not None and last[0] == vrs:  # (the importer's list again: no hashing)
+        return last[1]
     key = tuple(vrs)
     plan = cache.get(key, False)
     if plan is False:
         plan = make([index[vr] for vr in key]) if all(vr in index for vr in key) else None
         if len(cache) < _MAX_PLANS:
             cache[key] = plan
+    cache[None] = (list(key), plan)  # (a list: a list never equals a tuple)
     return plan
 
 
