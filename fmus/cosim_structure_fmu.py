@@ -120,6 +120,13 @@ _FIELD_MAJOR = np.array(
 _ALL_INPUTS = np.arange(N_BEARINGS * _WIDTH)
 
 
+def _stepper(model) -> StructureStepper:
+    """The FMU's stepper: its bearing forces are inputs, so its outputs go without them."""
+    stepper = StructureStepper(model)
+    stepper.bearing_forces = False
+    return stepper
+
+
 class GearShaftStructure(Fmi2Slave):
     """Gear-shaft structure of the paper with external bearing forces, SI units."""
 
@@ -335,7 +342,7 @@ class GearShaftStructure(Fmi2Slave):
             self._stepper = None  # Initialization Mode: the static state follows the inputs
         if self._stepper is None:
             model = self._ensure_model()
-            stepper = StructureStepper(model)
+            stepper = _stepper(model)
             if follow and self._set.any():  # the equilibrium on the importer's bearings
                 bearings = self._linearisation()
                 try:
@@ -460,7 +467,7 @@ class GearShaftStructure(Fmi2Slave):
             self._stepper = None
         else:
             if self._stepper is None:
-                self._stepper = StructureStepper(self._model)
+                self._stepper = _stepper(self._model)
             stepper = self._stepper
             stepper.state, stepper.outputs, stepper.drive_state = state["stepper"]
 

@@ -102,7 +102,8 @@ class StepOutputs:
 
     Attributes:
         time: s. position, velocity: bearing-node journal motion (4, 2), m, m/s.
-        bearing_force: the bearing forces the step used (4, 2), N.
+        bearing_force: the bearing forces the step used (4, 2), N (None from a
+            stepper told not to compute them, ``StructureStepper.bearing_forces``).
         mesh_force: total normal tooth force, N. transmission_error: mesh
         approach along the line of action, m. wheel_motion: (ux, uy) of the
         pinion and gear nodes, (2, 2) m. iterations: Newton iterations.
@@ -112,7 +113,7 @@ class StepOutputs:
     time: float
     position: np.ndarray
     velocity: np.ndarray
-    bearing_force: np.ndarray
+    bearing_force: np.ndarray | None
     mesh_force: float
     transmission_error: float
     wheel_motion: np.ndarray
@@ -250,6 +251,9 @@ class StructureStepper:
         #: run steps with a known bearing kind as one compiled kernel (else
         #: through the force callback: the same numbers, slower)
         self.use_kernel = True
+        #: compute the outputs' bearing forces (False: ``bearing_force`` is None; a
+        #: structure FMU, whose bearing forces are its inputs, has no use for them)
+        self.bearing_forces = True
         self._no_film = np.zeros((N_BEARINGS, 5))
         self._no_affine = affine_arrays(
             np.zeros((N_BEARINGS, 2)), np.zeros((N_BEARINGS, 2, 2)), np.zeros((N_BEARINGS, 2, 2)),
@@ -335,7 +339,7 @@ class StructureStepper:
         else:
             self.state, rep = integrator.step(self.state, self._force, weights=weights)
         self.drive_state = drive
-        f = rep.f - self.modal.interface_stiffness @ rep.y
+        f = rep.f - self.modal.interface_stiffness @ rep.y if self.bearing_forces else None
         self.outputs = self._outputs(
             rep.y, rep.ydot, f, self._force.last["mesh_force"], rep.iterations
         )
@@ -395,7 +399,7 @@ class StructureStepper:
             time=self.state.time,
             position=y[2:].reshape(N_BEARINGS, 2),
             velocity=ydot[2:].reshape(N_BEARINGS, 2),
-            bearing_force=f[2:].reshape(N_BEARINGS, 2),
+            bearing_force=None if f is None else f[2:].reshape(N_BEARINGS, 2),
             mesh_force=float(mesh_force),
             transmission_error=float(y[0] - self.model.static.mesh_offset),
             wheel_motion=wheel,
