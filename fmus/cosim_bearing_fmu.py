@@ -25,7 +25,11 @@ sys.path.pop(0)
 _ADDED = use_bundled(__file__)
 
 from cosim.fmi.bearing_slave import FilmBearingSlave  # noqa: E402
-from cosim.physics.bearing import film_force, film_values, static_equilibrium  # noqa: E402
+from cosim.physics.bearing import (  # noqa: E402
+    film_force,
+    film_values_function,
+    static_equilibrium,
+)
 
 release(__file__, _ADDED)
 
@@ -43,9 +47,13 @@ class ShortJournalBearing(FilmBearingSlave):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self._p_max = (None, math.nan)  # (the outputs it belongs to, peak pressure)
+        self._film_of = (None, None)  # (the bearing, its film_values_function)
 
     def _film(self, x, y, vx, vy, omega):
-        return film_values(self._journal_bearing(), x, y, vx, vy, omega)
+        bearing = self._journal_bearing()
+        if self._film_of[0] is not bearing:  # (a new bearing after a parameter change)
+            self._film_of = (bearing, film_values_function(bearing))
+        return self._film_of[1](x, y, vx, vy, omega)
 
     def _static_equilibrium(self, load, omega):
         return static_equilibrium(self._journal_bearing(), load, omega)

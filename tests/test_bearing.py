@@ -391,3 +391,24 @@ def test_exact_tangents_give_the_textbook_half_frequency_whirl_and_the_0756_thre
     threshold = brentq(omega2_ratio, 0.6, 0.9, xtol=1e-6)
     assert threshold == pytest.approx(LUND_STABILITY_THRESHOLD, abs=THRESHOLD_TOLERANCE)
     assert omega2_ratio(0.8) < 0 < omega2_ratio(0.7)
+
+
+def test_film_values_function_is_film_force_with_the_geometry_bound():
+    """The FMU's bound evaluation equals film_force field for field (a radius taken for
+    the diameter would double the force), and follows its bearing's errors."""
+    from cosim.errors import BearingContactError
+    from cosim.physics.bearing import film_values_function
+
+    bearing = JournalBearing(diameter=0.07, length=0.014, clearance=150e-6, viscosity=0.02)
+    values = film_values_function(bearing)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        eps, angle = rng.uniform(0.05, 0.9), rng.uniform(0, 2 * np.pi)
+        x, y = 150e-6 * eps * np.cos(angle), 150e-6 * eps * np.sin(angle)
+        vx, vy = rng.normal(0, 0.02, 2)
+        film = film_force(bearing, x, y, vx, vy, 700.0)
+        got = values(x, y, vx, vy, 700.0)
+        fields = ("fx", "fy", "kxx", "kxy", "kyx", "kyy", "cxx", "cxy", "cyx", "cyy", "eps")
+        assert got[:11] == pytest.approx([getattr(film, f) for f in fields], rel=1e-14)
+    with pytest.raises(BearingContactError):
+        values(150e-6, 1e-7, 0.0, 0.0, 700.0)

@@ -387,6 +387,22 @@ def film_values(
     )  # fmt: skip
 
 
+def film_values_function(bearing: JournalBearing):
+    """``values(x, y, vx, vy, omega, peak_pressure=False)``: :func:`film_values` of
+    ``bearing`` with its geometry bound once (an FMU evaluates one bearing many times).
+
+    Args: x, y (m), vx, vy (m/s), omega (rad/s). Returns the FilmState tuple
+    (N, N/m, N·s/m, -, m, Pa); raises what :func:`film_force` raises.
+    """
+    radius, length = bearing.diameter * 0.5, bearing.length
+    clearance, mu = bearing.clearance, bearing.viscosity
+
+    def values(x, y, vx, vy, omega, peak_pressure=False):
+        return _values(radius, length, clearance, mu, x, y, vx, vy, omega, peak_pressure)
+
+    return values
+
+
 def _values(radius, length, clearance, mu, x, y, vx, vy, omega, peak_pressure):
     """The FilmState fields of :func:`_film_core`, or its error raised."""
     r = _film_core(radius, length, clearance, mu, x, y, vx, vy, omega, peak_pressure)
