@@ -335,8 +335,10 @@ def test_excitation_predictor_removes_the_combination_tones_of_two_meshes():
     for k in range(1, n + 1):
         for pred in (staged, multi):
             pred.accept(_combination_tones(t1, t2, k), 1e-5)
-        if k == n - 3:  # (the history holds k + 1 values) one short of the long one
+        if k == n - 2:  # the history holds k + 1 = n - 1 values: one short
             assert np.array_equal(staged.predict(1e-5), multi.predict(1e-5))
+        if k == n - 1:  # n values: the long prediction, exact
+            assert np.allclose(staged.predict(1e-5), _combination_tones(t1, t2, n), atol=1e-12)
     exact = _combination_tones(t1, t2, n + 1)
     assert np.allclose(staged.predict(1e-5), exact, rtol=0, atol=1e-12)
     assert np.max(np.abs(multi.predict(1e-5) - exact)) > 1e-2
@@ -450,6 +452,7 @@ def test_update_convergence_predicts_the_residual_quadratic_in_the_update():
     conv.observe(small, 50 * small**2)  # the confirmed step
     assert conv.below(small)
     assert not conv.below(small * 1.02)  # M d² just above 0.1 tol
+    assert not conv.below(float("nan"))  # (a non-finite update is never accepted)
     # a larger curvature seen once governs the memory
     conv.observe(1e-5, 500 * 1e-10)
     assert not conv.below(small)
@@ -458,3 +461,11 @@ def test_update_convergence_predicts_the_residual_quadratic_in_the_update():
     for _ in range(8):
         fresh.observe(1e-5, 1e-16)
     assert not fresh.below(1e-12)
+
+
+def test_scaled_criterion_measures_the_largest_scaled_change_and_refuses_other_sizes():
+    crit = ScaledCriterion(np.array([1.0, 2.0, 4.0]))
+    assert crit.measure(np.array([0.5, -3.0, 1.0])) == 1.5
+    assert np.isnan(crit.measure(np.array([0.5, np.nan, 1.0])))
+    with pytest.raises(ValueError, match="3 scales"):
+        crit.measure(np.zeros(4))

@@ -8,8 +8,8 @@ starts it with that function's own set-up code —
 values: each bearing's omega from the structure's ``<name>_omega``) and
 :func:`cosim.system_cosim.system_setup` (the bearing components, their
 convergence scales, the bearing FMUs the master steps — a rolling bearing's
-cage — the spring forces, the master with the periodic predictor for one mesh
-only), the run from the structure FMU's own static state — and advances it
+cage — the spring forces, the master with the predictor of the excitation
+periods), the run from the structure FMU's own static state — and advances it
 with the same master (:class:`cosim.master.master.CoSimulation`) by
 communication steps, as :class:`cosim.composite.CoupledSystem` does for the
 paper's SSPs.

@@ -263,7 +263,7 @@ def _plan(cache: dict, vrs: list[int], index: dict[int, int], make):
     """``make([index[vr] for vr in vrs])`` if every vr is in ``index``, else None;
     remembered per value-reference list (up to _MAX_PLANS lists)."""
     last = cache.get(None)
-    if last is not None and last[0] == vrs:  # (the importer's list again: no hashing)
+    if last is not None and vrs.__class__ is list and last[0] == vrs:  # (no hashing)
         return last[1]
     key = tuple(vrs)
     plan = cache.get(key, False)

@@ -48,7 +48,10 @@ class ScaledCriterion:
 
     def measure(self, change: np.ndarray) -> float:
         """max |Δu_i| / scale_i (dimensionless)."""
-        return _scaled_max(np.ascontiguousarray(change, dtype=float).reshape(-1), self.scales)
+        change = np.ascontiguousarray(change, dtype=float).reshape(-1)
+        if change.size != self.scales.size:
+            raise ValueError(f"{change.size} changes for {self.scales.size} scales")
+        return _scaled_max(change, self.scales)
 
     def converged(self, change: np.ndarray) -> bool:
         return self.measure(change) <= self.tolerance
@@ -188,7 +191,7 @@ class UpdateConvergence:
         (and this step may go unconfirmed); counts the step as skipped if so."""
         if len(self._ratios) < self._minimum or self._skipped >= self.confirm_every - 1:
             return False
-        if max(self._ratios) * update**2 > self.safety * self.tolerance:
+        if not max(self._ratios) * update**2 <= self.safety * self.tolerance:  # (NaN: no)
             return False
         self._skipped += 1
         return True
@@ -430,8 +433,10 @@ def excitation_predictor(mesh_periods, revolution: float | None = None) -> Predi
     The journal motion repeats with each mesh's period, and it is modulated by the
     shafts' revolutions (unbalance) and, with several meshes, by their combination
     tones (m f_1 + n f_2), which no product of single-period differences removes.
-    All of it repeats with a common period of the meshes and the driving shaft's
-    revolution (the paper's pinion revolution, 26 mesh periods); with several meshes
+    The mesh harmonics, their combination tones and the driving shaft's sidebands
+    repeat with a common period of the meshes and the driving shaft's revolution (the
+    paper's pinion revolution, 26 mesh periods; an unbalance on a slower shaft is
+    left to the extrapolation of the drift, 3e-8 of its amplitude there); with several meshes
     whose common period with the driving shaft is too long, a common period of the
     meshes (the double reduction: the intermediate shaft's revolution, 67 periods of
     the fastest mesh). Once that period's history is kept, the prediction removes it
