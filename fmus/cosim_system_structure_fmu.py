@@ -127,6 +127,9 @@ class SystemStructure(Fmi2Slave):
         self._par = parameter_values(system)
         self._u = np.zeros((nf, width))
         self._set = np.zeros(self._u.shape, dtype=bool)
+        # _u and _set are replaced, not written, while a saved FMU state holds them
+        self._shared = False
+        self._plan = (None, None)  # the last store's flat indices and their index
         self._model = None
         self._stepper = None
         self._wheel_rows = None
@@ -215,9 +218,16 @@ class SystemStructure(Fmi2Slave):
         return lambda value: self._store_inputs(flat, [value])
 
     def _store_inputs(self, flat_indices, values) -> None:
-        flat_indices = np.asarray(flat_indices)
-        self._u.flat[flat_indices] = values
-        self._set.flat[flat_indices] = True
+        if flat_indices is not self._plan[0]:  # (a master sends the same ones each step)
+            idx = np.asarray(flat_indices)
+            n = self._u.size
+            whole = idx.shape == (n,) and np.array_equal(idx, np.arange(n))
+            self._plan = (flat_indices, slice(None) if whole else idx)
+        where = self._plan[1]
+        if self._shared:  # copy on write: a saved state keeps its own arrays
+            self._u, self._set, self._shared = self._u.copy(), self._set.copy(), False
+        self._u.reshape(-1)[where] = values
+        self._set.reshape(-1)[where] = True
 
     def _output_list(self) -> list[float]:
         out = self._started().outputs
@@ -305,27 +315,37 @@ class SystemStructure(Fmi2Slave):
     def _linearisation(self) -> MixedBearings:
         """All bearings as one affine group F = F_in − K (q − q_in) − C (v − v_in), the
         form the system stepper runs as one compiled step: the film bearings' rows
-        from the inputs, the springs' from the file. One object, its arrays refilled
-        in place (the compiled step's cached form refers to them)."""
+        from the inputs, the springs' from the file. One object, its arrays views of
+        one buffer refilled in place by one indexed copy of the inputs (the compiled
+        step's cached form refers to them)."""
         if self._bearings is None:
             model = self._ensure_model()
-            nb = len(self._names)
-            force, position, velocity = np.zeros((nb, 2)), np.zeros((nb, 2)), np.zeros((nb, 2))
-            stiffness, damping = np.zeros((nb, 2, 2)), np.zeros((nb, 2, 2))
+            nb, width = len(self._names), len(BEARING_INPUT_FIELDS)
+            buffer = np.zeros(nb * width)
+            # F0 (nb, 2), K (nb, 2, 2), C (nb, 2, 2), q0 (nb, 2), v0 (nb, 2) in a row
+            starts = (0, 2 * nb, 6 * nb, 10 * nb, 12 * nb, 14 * nb)
+            shapes = ((nb, 2), (nb, 2, 2), (nb, 2, 2), (nb, 2), (nb, 2))
+            spans = zip(starts[:-1], starts[1:], shapes, strict=True)
+            arrays = tuple(buffer[a:b].reshape(shape) for a, b, shape in spans)
             for b in self._springs:
-                stiffness[b] = np.array(model.system.bearings[b].stiffness, float)
-                damping[b] = np.array(model.system.bearings[b].damping, float)
+                arrays[1][b] = np.array(model.system.bearings[b].stiffness, float)
+                arrays[2][b] = np.array(model.system.bearings[b].damping, float)
+            # input (bearing k, field j) -> its place in the buffer: fields 0-1 F0,
+            # 2-5 K, 6-9 C (row by row), 10-11 q0, 12-13 v0
+            parts = (0, 2, 6, 10, 12, 14)
+            place = np.empty((len(self._film), width), dtype=np.int64)
+            for k, b in enumerate(self._film):
+                for part, (j0, j1) in enumerate(zip(parts[:-1], parts[1:], strict=True)):
+                    size = j1 - j0
+                    place[k, j0:j1] = starts[part] + size * b + np.arange(size)
+            self._places = (buffer, place.reshape(-1))
             group = _Affine.__new__(_Affine)
-            group.arrays = affine_arrays(force, stiffness, damping, position, velocity)
-            self._film_rows = np.array(self._film, dtype=np.int64)
+            group.arrays = affine_arrays(*arrays)
+            if not all(np.shares_memory(a, buffer) for a in group.arrays):
+                raise AssertionError("the affine arrays must be views of the buffer")
             self._bearings = MixedBearings(nb, [(np.arange(nb), group)], self._names)
-        force, stiffness, damping, position, velocity = self._bearings.groups[0][1].arrays
-        idx, u = self._film_rows, self._u
-        force[idx] = u[:, 0:2]
-        stiffness[idx] = u[:, 2:6].reshape(-1, 2, 2)
-        damping[idx] = u[:, 6:10].reshape(-1, 2, 2)
-        position[idx] = u[:, 10:12]
-        velocity[idx] = u[:, 12:14]
+        buffer, place = self._places
+        buffer[place] = self._u.reshape(-1)
         return self._bearings
 
     def exit_initialization_mode(self) -> None:
@@ -359,10 +379,11 @@ class SystemStructure(Fmi2Slave):
     # -- FMU state ----------------------------------------------------------
 
     def _get_fmu_state(self) -> dict:
+        self._shared = True  # (the state keeps _u and _set: the next store copies them)
         return {
             "par": self._par,
-            "u": self._u.copy(),
-            "set": self._set.copy(),
+            "u": self._u,
+            "set": self._set,
             "drive_in": self._drive_in,
             # (state, outputs and drive state are replaced by a step, never changed: kept
             # as they are, no copies on the hot path)
@@ -372,12 +393,11 @@ class SystemStructure(Fmi2Slave):
         }
 
     def _set_fmu_state(self, state: dict) -> None:
-        if state["par"] != self._par or self._model is None:
+        if self._model is None or (state["par"] is not self._par and state["par"] != self._par):
             self._par = state["par"]
             self._model = self._stepper = None
             self._ensure_model()
-        self._u = state["u"].copy()
-        self._set = state["set"].copy()
+        self._u, self._set, self._shared = state["u"], state["set"], True
         self._drive_in = state.get("drive_in", {"speed_in": None, "torque_in": None})
         if state["stepper"] is None:
             self._stepper = None

@@ -70,6 +70,10 @@ class SystemFMUStructure(StructureComponent):
         names = [b.name for b in system.bearings]
         self.film = film_bearings(system)
         self.n_bearings, self.n_meshes = len(names), len(system.meshes)
+        # the film bearings' rows of the motion block: a slice when they are a run
+        first, nf = (self.film or [0])[0], len(self.film)
+        run = self.film == list(range(first, first + nf))
+        self._film_rows = slice(first, first + nf) if run else np.array(self.film, int)
         width = len(BEARING_INPUT_FIELDS)
         inputs = np.zeros((len(self.film), width))
         fields = [f for f, _, _ in BEARING_INPUT_FIELDS]
@@ -89,7 +93,8 @@ class SystemFMUStructure(StructureComponent):
 
     def interface_outputs(self) -> np.ndarray:
         """The film bearings' (x, y, vx, vy), (N_film, 4)."""
-        return self.all_motion()[self.film]
+        motion = self._read()[: 4 * self.n_bearings].reshape(self.n_bearings, 4)
+        return motion[self._film_rows].copy()
 
     def monitors(self) -> tuple[np.ndarray, np.ndarray]:
         """Per mesh force (N) and transmission error (m)."""

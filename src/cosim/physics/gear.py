@@ -922,6 +922,7 @@ class MeshModel:
         )
         d["_line_arrays"] = {}
         d["_lead_arrays"] = {}
+        d["_teeth_at"] = None  # the last (first line id, lines) and its teeth arrays
         if p.is_helical:
             self._setup_helical()
         d["_ready"] = True
@@ -987,6 +988,12 @@ class MeshModel:
     # ---------------------------------------------------------- kinematics
     def _lines(self, pinion_angle):
         """Line positions (m), global line ids (int) for one pinion angle (rad)."""
+        j0, s_line = self._line_positions(pinion_angle)
+        return np.array(s_line), np.arange(j0, j0 - len(s_line), -1)
+
+    def _line_positions(self, pinion_angle: float) -> tuple[int, list[float]]:
+        """(global id of the line nearest s_A, the positions s (m) of the lines inside
+        [s_A, s_E)) for one pinion angle (rad); line k's id is that id − k."""
         pb, rb1, s_a, g_alpha = self._kin
         xi = rb1 * pinion_angle + self.phase
         j0 = math.floor(xi / pb)
@@ -997,13 +1004,25 @@ class MeshModel:
         elif d0 < 0.0:
             d0 += pb
             j0 -= 1
-        s_line, ids = [], []
-        for k in range(self._max_lines):
+        s_line = []
+        for k in range(self._max_lines):  # d grows with k: the lines inside are k < n
             d = d0 + k * pb
             if d < g_alpha:
                 s_line.append(s_a + d)
-                ids.append(j0 - k)
-        return np.array(s_line), np.array(ids, dtype=int)
+        return j0, s_line
+
+    def _line_teeth(self, j0: int, n_lines: int):
+        """(line ids, pinion teeth, gear teeth) of the n_lines lines from id j0 down;
+        the last one kept (an angle's neighbours mostly share it), read-only."""
+        hit = self._teeth_at
+        if hit is not None and hit[0] == j0 and hit[1] == n_lines:
+            return hit[2]
+        ids = np.arange(j0, j0 - n_lines, -1)
+        arrays = (ids, np.mod(ids, self.pair.teeth_pinion), np.mod(ids, self.pair.teeth_gear))
+        for a in arrays:
+            a.setflags(write=False)
+        self.__dict__["_teeth_at"] = (j0, n_lines, arrays)
+        return arrays
 
     def _lead_points(self, n_lines: int) -> np.ndarray:
         """e of n_lines lines with lead deviations only; cached, read-only."""
@@ -1037,12 +1056,12 @@ class MeshModel:
         """
         if self.pair.is_helical:
             return self._helical_points(float(pinion_angle))
-        s_line, ids = self._lines(float(pinion_angle))
-        n_lines = s_line.size
+        j0, positions = self._line_positions(float(pinion_angle))
+        s_line = np.array(positions)
+        n_lines = len(positions)
         ns = self.slices
         dev = self.deviations
-        ptooth = np.mod(ids, self.pair.teeth_pinion)
-        gtooth = np.mod(ids, self.pair.teeth_gear)
+        _, ptooth, gtooth = self._line_teeth(j0, n_lines)
         z, w, wz, line = self._point_arrays(n_lines)
         if self._line_deviations:
             e_line = dev.profile(self.pair, s_line) if self._has_profile else np.zeros(n_lines)
@@ -1053,19 +1072,15 @@ class MeshModel:
             e = (e_line[:, None] + self._e_lead[None, :]).ravel()
         else:  # lead only: the same e for every angle with n_lines lines
             e = self._lead_points(n_lines)
-        return ContactPoints(
-            z=z,
-            s=np.repeat(s_line, ns),
-            e=e,
-            w=w,
-            line=line,
-            line_s=s_line,
-            pinion_tooth=ptooth,
-            gear_tooth=gtooth,
-            n_lines=n_lines,
-            slices=ns,
-            _wz=wz,
-        )
+        # ContactPoints(z=…, …) without the frozen dataclass's per-field setattr
+        # (the same object, a third of this function's time at every instant)
+        points = object.__new__(ContactPoints)
+        points.__dict__.update(
+            z=z, s=s_line.repeat(ns), e=e, w=w, line=line, line_s=s_line,
+            pinion_tooth=ptooth, gear_tooth=gtooth, n_lines=n_lines, slices=ns, _wz=wz,
+            axial=None,
+        )  # fmt: skip
+        return points
 
     # ------------------------------------------------------------- forces
     def forces(self, points: ContactPoints, q0: float, q1: float) -> MeshForces:

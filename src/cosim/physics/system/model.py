@@ -45,6 +45,12 @@ from cosim.physics.assembly import (
 )
 from cosim.physics.bearing import JournalBearing
 from cosim.physics.damping import damped_modes, mean_mesh_tangent, modal_damping
+from cosim.physics.drive import (
+    Drive,
+    bearings_at_speeds,
+    cages_at_phase,
+    shaft_unbalance_weights,
+)
 from cosim.physics.gear import (
     MeshModel,
     SpurGearPair,
@@ -53,6 +59,7 @@ from cosim.physics.gear import (
     helical_mesh_vectors,
     mesh_vectors,
 )
+from cosim.physics.newmark import CondensedNewmark, NewmarkState, StepReport, _vector
 from cosim.physics.shaft import HollowSection, disk_inertias, dof, uniform_mesh
 from cosim.physics.structure import (
     GRAVITY,
@@ -64,7 +71,13 @@ from cosim.physics.structure import (
     evaluate_affine,
 )
 from cosim.physics.system.description import SystemDescription, _pair_kwargs, gear_chain
-from cosim.physics.system.kernel import _system_interface
+from cosim.physics.system.kernel import (
+    STEP_BEARING,
+    STEP_NOT_CONVERGED,
+    STEP_SINGULAR,
+    _system_interface,
+    _system_step,
+)
 
 
 @dataclass(frozen=True)
@@ -1076,16 +1089,12 @@ class SystemStepper:
     modal coordinates, through the interface-force callback (CondensedNewmark)."""
 
     def __init__(self, model: SystemModel) -> None:
-        from cosim.physics.newmark import CondensedNewmark
-
         self.model = model
         self.dt = model.time_step
         self.modal = model.modal_form()
         self._forcing = [(model.static_forcing(), lambda t: 1.0), *model.unbalance_forcing()]
         # a drive's torque change (N m) from the operating point's (cosim.physics.drive)
         self._forcing.append((model.torque_forcing(), lambda t: 0.0))
-        from cosim.physics.drive import Drive
-
         d = model.system.drive
         self.drive = Drive(d.speed, d.torque, 1.0, d.speed)  # (its ratio is unused here)
         self.drive_state = self.drive.initial()
@@ -1110,6 +1119,10 @@ class SystemStepper:
         #: the force callback: the same numbers, slower)
         self.use_kernel = True
         self._slices = None
+        self._mesh_at = (None, None, None)  # (points, their arrays' parts, the arrays)
+        nm = len(model.mesh_names)
+        self._layout = (model.map.bearing_block, len(model.bearing_names), nm,
+                        np.asarray(model.static.offsets, float))  # fmt: skip
         self.state = None
         self.outputs = None
 
@@ -1146,12 +1159,6 @@ class SystemStepper:
         """Advance one step of dt (s); ``speed`` (rad/s) and ``torque`` (N m): the driving
         shaft's speed and the input torque at the end of the step (default: as they are;
         see :meth:`cosim.physics.dynamics.StructureStepper.step`)."""
-        from cosim.physics.drive import (
-            bearings_at_speeds,
-            cages_at_phase,
-            shaft_unbalance_weights,
-        )
-
         dt = self.dt if dt is None else dt
         integrator = self.integrator(dt)
         drive = self.drive.step(self.drive_state, dt, speed, torque)
@@ -1181,21 +1188,13 @@ class SystemStepper:
         else:
             self.state, rep = integrator.step(self.state, self._force, weights=weights)
         self.drive_state = drive
-        f = rep.f - self.modal.interface_stiffness @ rep.y
+        f = rep.f - np.dot(self.modal.interface_stiffness, rep.y)  # (small: not matmul's path)
         self.outputs = self._outputs(rep.y, rep.ydot, f, self._force.last["mesh_force"],
                                      rep.iterations)  # fmt: skip
         return self.outputs
 
     def _kernel_step(self, integrator, bearings, arrays, weights=None):
         """integrator.step(state, self._force) as one compiled kernel (same numbers)."""
-        from cosim.physics.newmark import NewmarkState, StepReport, _vector
-        from cosim.physics.system.kernel import (
-            STEP_BEARING,
-            STEP_NOT_CONVERGED,
-            STEP_SINGULAR,
-            _system_step,
-        )
-
         state = self.state
         coef, s_mass, s_damp, forcing, u, gain, flex, tol, max_it = integrator.diagonal_operands()
         t = state.time + integrator.coef.dt
@@ -1220,8 +1219,19 @@ class SystemStepper:
         return NewmarkState(t, x_new, v_new, a_new), StepReport(iterations, y_new, ydot, f)
 
     def _mesh_arrays(self, t: float):
-        """(z, e, wz, start, slices, offsets) of every mesh's contact points at t."""
+        """(z, e, wz, start, slices, offsets) of every mesh's contact points at t.
+
+        Kept for the last instant's points (a co-simulation master re-steps an
+        instant) and for the same point arrays (a spur mesh with lead deviations only
+        shares them between the angles with as many lines)."""
         points = self._force.points_at(t)
+        last, parts, arrays = self._mesh_at
+        if points is last:
+            return arrays
+        now = [a for p in points for a in (p.z, p.e, p._wz)]
+        if parts is not None and all(a is b for a, b in zip(now, parts, strict=True)):
+            self._mesh_at = (points, parts, arrays)
+            return arrays
         if self._slices is None:
             self._slices = np.array([p.slices for p in points], dtype=np.int64)
         start = np.zeros(len(points) + 1, dtype=np.int64)
@@ -1229,35 +1239,40 @@ class SystemStepper:
             start[m + 1] = start[m] + p.z.shape[0]
         if len(points) == 1:  # the arrays as they are (contiguous)
             (p,) = points
-            return p.z, p.e, p._wz, start, self._slices, self._force.offsets
-        return (
-            np.concatenate([p.z for p in points]),
-            np.concatenate([p.e for p in points]),
-            np.concatenate([p._wz for p in points], axis=1),
-            start,
-            self._slices,
-            self._force.offsets,
-        )
+            arrays = (p.z, p.e, p._wz, start, self._slices, self._force.offsets)
+        else:
+            arrays = (
+                np.concatenate([p.z for p in points]),
+                np.concatenate([p.e for p in points]),
+                np.concatenate([p._wz for p in points], axis=1),
+                start,
+                self._slices,
+                self._force.offsets,
+            )
+        self._mesh_at = (points, now, arrays)
+        return arrays
 
     def _outputs(self, y, ydot, f, mesh_force, iterations) -> SystemOutputs:
         m = self.model
-        nb, nm = len(m.bearing_names), len(m.mesh_names)
-        rows = m.map.bearing_block
-        phi = self.modal.shapes
+        rows, nb, nm, offsets = self._layout
         state = self.state
-        mx, mv = m.mount_motion(phi @ state.x, phi @ state.v) if m.mount_names else (
-            np.zeros((0, 2)), np.zeros((0, 2)))  # fmt: skip
+        if m.mount_names:
+            phi = self.modal.shapes
+            mx, mv = m.mount_motion(phi @ state.x, phi @ state.v)
+        else:
+            mx, mv = np.zeros((0, 2)), np.zeros((0, 2))
         return SystemOutputs(
-            time=self.state.time,
-            position=y[rows].reshape(nb, 2),
-            velocity=ydot[rows].reshape(nb, 2),
-            bearing_force=f[rows].reshape(nb, 2),
-            mesh_force=np.array(mesh_force, float),
-            transmission_error=y[0 : 2 * nm : 2] - np.asarray(m.static.offsets),
-            iterations=iterations,
-            mount_position=mx,
-            mount_velocity=mv,
-            drive_speed=self.drive_state.speed,
+            state.time,
+            y[rows].reshape(nb, 2),
+            ydot[rows].reshape(nb, 2),
+            f[rows].reshape(nb, 2),
+            np.array(mesh_force, float),
+            y[0 : 2 * nm : 2] - offsets,
+            iterations,
+            {},
+            mx,
+            mv,
+            self.drive_state.speed,
         )
 
     def get_state(self):
