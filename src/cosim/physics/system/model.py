@@ -1121,8 +1121,11 @@ class SystemStepper:
         self._slices = None
         self._mesh_at = (None, None, None)  # (points, their arrays' parts, the arrays)
         nm = len(model.mesh_names)
+        no_mounts = None if model.mount_names else np.zeros((0, 2))
+        if no_mounts is not None:
+            no_mounts.setflags(write=False)  # (shared by every step's outputs)
         self._layout = (model.map.bearing_block, len(model.bearing_names), nm,
-                        np.asarray(model.static.offsets, float))  # fmt: skip
+                        np.asarray(model.static.offsets, float), no_mounts)  # fmt: skip
         self.state = None
         self.outputs = None
 
@@ -1253,14 +1256,13 @@ class SystemStepper:
         return arrays
 
     def _outputs(self, y, ydot, f, mesh_force, iterations) -> SystemOutputs:
-        m = self.model
-        rows, nb, nm, offsets = self._layout
+        rows, nb, nm, offsets, no_mounts = self._layout
         state = self.state
-        if m.mount_names:
+        if no_mounts is None:
             phi = self.modal.shapes
-            mx, mv = m.mount_motion(phi @ state.x, phi @ state.v)
+            mx, mv = self.model.mount_motion(phi @ state.x, phi @ state.v)
         else:
-            mx, mv = np.zeros((0, 2)), np.zeros((0, 2))
+            mx = mv = no_mounts
         return SystemOutputs(
             state.time,
             y[rows].reshape(nb, 2),
