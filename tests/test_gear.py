@@ -371,3 +371,28 @@ def test_parabolic_tip_relief_is_maximal_at_each_wheels_tip():
     s_a, s_e = PAIR.path_start, PAIR.path_end
     e = dev.profile(PAIR, np.array([s_a, s_a + 1e-3, s_a + 2e-3, s_e - 4e-3, s_e - 2e-3, s_e]))
     np.testing.assert_allclose(e, [6e-6, 1.5e-6, 0, 0, 2.5e-6, 10e-6], atol=1e-18)
+
+
+def test_contact_points_in_any_order_of_angles_sit_one_base_pitch_apart_with_their_teeth():
+    """Angles visited in a random order and twice in a row (the teeth kept for the last
+    first line must not leak to another): line k sits at s_A + d_k, d_k = (ξ mod p_b) +
+    k p_b < g_α with ξ = r_b1 θ, meshes teeth (⌊ξ/p_b⌋ − k) mod z, and carries its
+    slices at s_k; the arrays shared between angles are read-only."""
+    model = MeshModel(PAIR, slices=4)
+    pb, rb1 = PAIR.base_pitch, PAIR.base_radius_pinion
+    angles = np.random.default_rng(3).uniform(-0.5, 3.0, 300)
+    first = model.contact_points(angles[0])
+    first_teeth = first.pinion_tooth.copy()
+    for theta in np.concatenate([angles, np.repeat(angles[:30], 2)]):
+        pts = model.contact_points(theta)
+        xi = rb1 * theta
+        j0 = math.floor(xi / pb)
+        d = (xi - j0 * pb) + pb * np.arange(3)
+        n = int(np.sum(d < PAIR.path_length))
+        assert pts.n_lines == n and n in (1, 2)
+        np.testing.assert_allclose(pts.line_s, PAIR.path_start + d[:n], rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(pts.pinion_tooth, (j0 - np.arange(n)) % 26)
+        np.testing.assert_array_equal(pts.gear_tooth, (j0 - np.arange(n)) % 157)
+        np.testing.assert_array_equal(pts.s, np.repeat(pts.line_s, 4))
+        assert not pts.pinion_tooth.flags.writeable and not pts.z.flags.writeable
+    np.testing.assert_array_equal(first.pinion_tooth, first_teeth)

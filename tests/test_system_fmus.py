@@ -225,3 +225,78 @@ def test_a_structure_parameter_set_in_the_ssv_drives_the_run(example_ssp, tmp_pa
             assert np.max(np.abs(a[:, j] - b[:, j])) < 1e-6 * 60e-6, name
             moved = max(moved, np.max(np.abs(c[:, j] - b[:, j])) / 60e-6)
     assert moved > 1e-3  # (the file's speed would have been caught)
+
+
+def _in_process_structure(folder: Path):
+    """The SystemStructure slave of folder/system.toml, run in this process with the
+    tests' cosim (no archive); the import leaves sys.path as it was."""
+    import importlib.util
+
+    before = list(sys.path)
+    script = REPO / "fmus" / "cosim_system_structure_fmu.py"
+    spec = importlib.util.spec_from_file_location("system_structure_in_process", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert sys.path == before
+    slave = module.SystemStructure(instance_name="t", resources=str(folder))
+    slave.exit_initialization_mode()
+    return slave
+
+
+def test_a_saved_structure_state_keeps_its_inputs_and_replays_the_same_step(tmp_path):
+    """fmi2GetFMUstate, new inputs and a doStep, fmi2SetFMUstate: the inputs read back are
+    the saved ones although the slave copies them only when written after a save, and the
+    same inputs again give the same outputs to the bit (a master's coupling iteration)."""
+    (tmp_path / "system.toml").write_text(EXAMPLE.read_text())
+    s = _in_process_structure(tmp_path)
+    ins = sorted(s.ports.array_indices, key=s.ports.array_indices.get)
+    outs = sorted(s.ports.block_positions, key=s.ports.block_positions.get)
+    dt = s._started().dt
+    s.do_step(0.0, dt)
+    saved_inputs = s.get_real(ins)
+    state = s._get_fmu_state()
+    new = [v * 1.001 + 1e-9 for v in saved_inputs]
+    s.set_real(ins, new)
+    s.do_step(dt, dt)
+    first = s.get_real(outs)
+    s._set_fmu_state(state)
+    assert s.get_real(ins) == saved_inputs
+    s.set_real(ins, new)
+    s.do_step(dt, dt)
+    assert s.get_real(outs) == first
+    s._set_fmu_state(state)  # the state survived the stores after its restore
+    assert s.get_real(ins) == saved_inputs
+
+
+def test_the_structure_fmu_gives_each_film_bearing_its_inputs_and_each_spring_its_file(tmp_path):
+    """A spring bearing listed between film bearings (film rows 0, 2, 3, 4 of six): the
+    affine model the structure steps on has, per film bearing, exactly its inputs
+    (F0, K row by row, C, q0, v0) and, per spring, the file's K and C with no force."""
+    text = EXAMPLE.read_text()
+    blocks = text.split("[[bearings]]")
+    head, bearings, tail = blocks[0], blocks[1:], ""
+    tail_at = bearings[-1].index("[[meshes]]")
+    bearings[-1], tail = bearings[-1][:tail_at], bearings[-1][tail_at:]
+    names = [b.split('"')[1] for b in bearings]
+    order = ["in_a", "out_a", "in_b", "mid_a", "mid_b", "out_b"]
+    reordered = [bearings[names.index(n)] for n in order]
+    (tmp_path / "system.toml").write_text(
+        head + "".join("[[bearings]]" + b for b in reordered) + tail
+    )
+    s = _in_process_structure(tmp_path)
+    assert s._film == [0, 2, 3, 4]
+    values = np.arange(1.0, 1.0 + s._u.size)  # every input its own value
+    ins = sorted(s.ports.array_indices, key=s.ports.array_indices.get)
+    s.set_real(ins, values.tolist())
+    force, stiffness, damping, position, velocity = s._linearisation().groups[0][1].arrays
+    rows = values.reshape(4, 14)
+    for k, b in enumerate(s._film):
+        np.testing.assert_array_equal(force[b], rows[k, 0:2])
+        np.testing.assert_array_equal(stiffness[b], rows[k, 2:6].reshape(2, 2))
+        np.testing.assert_array_equal(damping[b], rows[k, 6:10].reshape(2, 2))
+        np.testing.assert_array_equal(position[b], rows[k, 10:12])
+        np.testing.assert_array_equal(velocity[b], rows[k, 12:14])
+    for b in (1, 5):
+        np.testing.assert_array_equal(stiffness[b], [[4.0e8, 0.0], [0.0, 4.0e8]])
+        np.testing.assert_array_equal(damping[b], [[2.0e3, 0.0], [0.0, 2.0e3]])
+        assert not force[b].any() and not position[b].any() and not velocity[b].any()
