@@ -320,74 +320,52 @@ def _combination_tones(t1: float, t2: float, k: int) -> np.ndarray:
     return p1 + p2 + 0.5 * p1 * p2[::-1] + 1e-3 * k
 
 
-def _guesses(pred, u, steps: int, dt: float = 1e-5) -> list[np.ndarray]:
-    """The guesses of ``pred`` driven as the master drives it: predict, then accept
-    the motion u(k), for k = 1 … steps (guesses[k - 1] is the guess of u(k))."""
-    pred.reset(u(0))
-    guesses = []
-    for k in range(1, steps + 1):
-        guesses.append(np.array(pred.predict(dt)))
-        pred.accept(u(k), dt)
-    return guesses
-
-
 def test_excitation_predictor_removes_the_combination_tones_of_two_meshes():
-    """With the common period of the two meshes kept (2144 + 32 + 2 values of history)
-    the prediction of a motion with combination tones is exact, from the step after
-    its first guess was measured; the multi-period extrapolation of the mesh periods,
-    which removes each mesh's own harmonics only, is off by a tenth of the amplitude,
-    and it is what predicts, exactly, before that."""
+    """With the common period of the two meshes kept (2144 + 32 + 2 steps of history)
+    the prediction of a motion with combination tones is exact; the multi-period
+    extrapolation of the mesh periods, which removes each mesh's own harmonics only,
+    is off by a tenth of the amplitude. Before that history it is that extrapolation,
+    exactly."""
     t1, t2 = 32.0, 32 * 67 / 21
-
-    def u(k):
-        return _combination_tones(t1, t2, k)
-
-    staged = excitation_predictor([t2, t1])
+    staged, multi = excitation_predictor([t2, t1]), MultiPeriodPredictor([t1, t2])
     assert isinstance(staged, StagedPredictor)
-    n = 2144 + 32 + 2  # the guess of u(n) is the first with n values u(0) … u(n - 1)
-    steps = n + 80  # (the stage on [2144, 32, 32] is ready at n + 32)
-    got = _guesses(staged, u, steps)
-    multi = _guesses(MultiPeriodPredictor([t1, t2]), u, steps)
-    for k in range(1, n):
-        assert np.array_equal(got[k - 1], multi[k - 1])
-    for k in range(n + 1, steps + 1):
-        assert np.allclose(got[k - 1], u(k), rtol=0, atol=1e-12)
-    assert min(np.max(np.abs(multi[k - 1] - u(k))) for k in range(n + 1, steps + 1)) > 1e-3
-    assert max(np.max(np.abs(multi[k - 1] - u(k))) for k in range(n + 1, steps + 1)) > 1e-2
+    n = 2144 + 32 + 2  # values of history the long prediction needs: u(0) … u(n - 1)
+    for pred in (staged, multi):
+        pred.reset(_combination_tones(t1, t2, 0))
+    for k in range(1, n + 1):
+        for pred in (staged, multi):
+            pred.accept(_combination_tones(t1, t2, k), 1e-5)
+        if k == n - 2:  # the history holds k + 1 = n - 1 values: one short
+            assert np.array_equal(staged.predict(1e-5), multi.predict(1e-5))
+        if k == n - 1:  # n values: the long prediction, exact
+            assert np.allclose(staged.predict(1e-5), _combination_tones(t1, t2, n), atol=1e-12)
+    exact = _combination_tones(t1, t2, n + 1)
+    assert np.allclose(staged.predict(1e-5), exact, rtol=0, atol=1e-12)
+    assert np.max(np.abs(multi.predict(1e-5) - exact)) > 1e-2
 
 
 def test_excitation_predictor_of_one_mesh_removes_the_driving_shafts_revolution():
     """One mesh (32 steps) modulated by the driving shaft's revolution (26 mesh
-    periods, an unbalance's sidebands): exact once 832 + 32 + 2 values are kept (and
-    its first guess measured), where the periodic predictor of the mesh period is
-    not; without a revolution, or with one of no common period within the limit, it
-    is that periodic predictor."""
+    periods, an unbalance's sidebands): exact after 832 + 32 + 2 steps, where the
+    periodic predictor of the mesh period is not; without a revolution, or with one
+    of no common period within the limit, it is that periodic predictor."""
 
     def u(k):
         mesh = np.array([np.sin(2 * np.pi * k / 32), abs(np.cos(np.pi * k / 32))])
         return mesh * (1 + 0.3 * np.sin(2 * np.pi * k / 832)) + 2e-3 * k
 
-    n, steps = 832 + 32 + 2, 1000
-    got = _guesses(excitation_predictor([32.0], 832.0), u, steps, 1.0)
-    periodic = _guesses(PeriodicPredictor(32), u, steps, 1.0)
-    for k in range(n + 1, steps + 1):
-        assert np.allclose(got[k - 1], u(k), rtol=0, atol=1e-12)
-    # (4e-5: the slow modulation is nearly a quadratic drift over two mesh periods)
-    assert max(np.max(np.abs(periodic[k - 1] - u(k))) for k in range(n + 1, steps + 1)) > 1e-5
+    staged, periodic = excitation_predictor([32.0], 832.0), PeriodicPredictor(32)
+    for pred in (staged, periodic):
+        pred.reset(u(0))
+    n = 832 + 32 + 2
+    for k in range(1, n + 1):
+        for pred in (staged, periodic):
+            pred.accept(u(k), 1.0)
+    assert np.allclose(staged.predict(1.0), u(n + 1), rtol=0, atol=1e-12)
+    assert np.max(np.abs(periodic.predict(1.0) - u(n + 1))) > 1e-5  # (4e-5: the slow
+    # modulation is nearly a quadratic drift over two mesh periods)
     assert type(excitation_predictor([32.0])) is PeriodicPredictor
     assert type(excitation_predictor([32.0], 832.5 + 1 / 3)) is PeriodicPredictor
-
-
-def test_staged_predictor_keeps_the_stage_that_guessed_best():
-    """A stage that guesses worse than the next (a long period whose history holds a
-    transient) does not predict: of a constant-speed ramp's two stages the exact one
-    predicts, whichever comes first."""
-    exact, off = Predictor(order=1), Predictor(order=0)  # a ramp: linear is exact
-    for stages in ((off, exact), (exact, off)):
-        for stage in stages:
-            stage.ready = lambda dt: True
-        got = _guesses(StagedPredictor(*stages), lambda k: np.array([0.1 * k]), 20, 1.0)
-        assert all(np.allclose(g, 0.1 * k) for k, g in enumerate(got[3:], start=4))
 
 
 def test_aitken_keeps_converging_without_halving_steps_over_a_thousand_steps(model):

@@ -396,78 +396,35 @@ def common_period(periods, max_steps: float = LONG_PERIOD_MAX_STEPS) -> float | 
     return None
 
 
-@njit
-def _guess_error(guess, u, last, scale) -> float:
-    """max_i |guess_i − u_i| / scale_i, after scale ← 0.9 scale + 0.1 |u − last| (a
-    running size of one step's change, per component; compiled)."""
-    largest = 0.0
-    for i in range(u.size):
-        step = abs(u[i] - last[i])
-        scale[i] = step if scale[i] < 0.0 else 0.9 * scale[i] + 0.1 * step
-        s = scale[i] if scale[i] > 0.0 else 1e-300
-        e = abs(guess[i] - u[i]) / s
-        if e > largest:
-            largest = e
-    return largest
-
-
 class StagedPredictor(Predictor):
-    """Of several predictors, the one whose recent guesses were closest predicts.
+    """The first of several predictors whose history is complete predicts.
 
     A long-period extrapolation (:class:`MultiPeriodPredictor` over a common period
-    of the excitation) needs that period's history first, and while a start-up
-    transient is in that history it guesses worse than a shorter one. Every stage
-    sees every accepted step; each ready stage guesses every step, and its error
-    against the accepted motion (per component over the running size of one step's
-    change, the largest; averaged 0.8 / 0.2 over the steps) says which predicts.
+    of the excitation) needs that period's history first; until then the next
+    stage predicts. Every stage sees every accepted step.
 
     Args:
-        stages: MultiPeriodPredictors (their ``ready``); then the last stage, any
-            :class:`Predictor`, always ready.
+        stages: MultiPeriodPredictors, longest history first; then the last stage,
+            any :class:`Predictor`, which predicts when none is ready.
     """
 
     def __init__(self, *stages: Predictor) -> None:
         super().__init__(order=2)
         self.stages = stages
-        self._errors = [math.inf] * len(stages)
-        self._guesses: list = [None] * len(stages)
-        self._last: np.ndarray | None = None
-        self._scale: np.ndarray | None = None
 
     def reset(self, u: np.ndarray) -> None:
         for stage in self.stages:
             stage.reset(u)
-        self._last = np.array(u, dtype=float)
-        self._scale = np.full(self._last.size, -1.0)  # (no step seen yet)
-        self._errors = [math.inf] * len(self.stages)
-        self._guesses = [None] * len(self.stages)
 
     def accept(self, u: np.ndarray, dt: float) -> None:
-        u = np.ascontiguousarray(u, dtype=float)
-        if self._last is not None:
-            for i, guess in enumerate(self._guesses):
-                if guess is not None:
-                    e = _guess_error(guess, u, self._last, self._scale.copy())
-                    old = self._errors[i]
-                    self._errors[i] = e if old == math.inf else 0.8 * old + 0.2 * e
-            _guess_error(u, u, self._last, self._scale)  # (the running step size, once)
-        self._guesses = [None] * len(self.stages)
-        self._last = u.copy()
         for stage in self.stages:
             stage.accept(u, dt)
 
     def predict(self, dt: float) -> np.ndarray:
-        best, chosen = math.inf, None
-        last = len(self.stages) - 1
-        for i, stage in enumerate(self.stages):
-            if i < last and not stage.ready(dt):
-                continue
-            guess = stage.predict(dt)
-            self._guesses[i] = guess
-            # a stage just ready (no error yet) waits for its first measured guess
-            if chosen is None or self._errors[i] < best:
-                best, chosen = self._errors[i], guess
-        return chosen
+        for stage in self.stages[:-1]:
+            if stage.ready(dt):
+                return stage.predict(dt)
+        return self.stages[-1].predict(dt)
 
 
 def excitation_predictor(mesh_periods, revolution: float | None = None) -> Predictor:
@@ -507,6 +464,4 @@ def excitation_predictor(mesh_periods, revolution: float | None = None) -> Predi
         lag = common_period(mesh_periods)
     if lag is None or lag <= max(mesh_periods):
         return base
-    return StagedPredictor(
-        MultiPeriodPredictor([lag, fastest, fastest]), MultiPeriodPredictor([lag, fastest]), base
-    )
+    return StagedPredictor(MultiPeriodPredictor([lag, fastest]), base)
