@@ -102,7 +102,11 @@ from cosim.fmi.system import (  # noqa: E402
     system_parameters,
 )
 from cosim.physics.drive import sub_step_targets  # noqa: E402
-from cosim.physics.dynamics import BearingLinearisation, StructureStepper  # noqa: E402
+from cosim.physics.dynamics import (  # noqa: E402
+    BearingLinearisation,
+    StructureStepper,
+    field_major_linearisation,
+)
 from cosim.physics.finite_bearing_table import add_table_folder, find_table  # noqa: E402
 from cosim.physics.structure import N_BEARINGS, SystemParameters  # noqa: E402
 from cosim.stepping import STEP_MATCH, communication_sub_steps  # noqa: E402
@@ -367,15 +371,7 @@ class GearShaftStructure(Fmi2Slave):
         step; new: a step may keep them while the inputs change)."""
         version, inputs, lin = self._lin
         if version != self._inputs_version or inputs is not self._u:
-            g = self._u.reshape(-1)[_FIELD_MAJOR]
-            n = N_BEARINGS
-            lin = BearingLinearisation(
-                force=g[0 : 2 * n].reshape(n, 2),
-                stiffness=g[2 * n : 6 * n].reshape(n, 2, 2),
-                damping=g[6 * n : 10 * n].reshape(n, 2, 2),
-                position=g[10 * n : 12 * n].reshape(n, 2),
-                velocity=g[12 * n :].reshape(n, 2),
-            )
+            lin = field_major_linearisation(self._u.reshape(-1)[_FIELD_MAJOR], N_BEARINGS)
             self._lin = (self._inputs_version, self._u, lin)
         return lin
 

@@ -183,3 +183,37 @@ def test_damped_modes_are_the_eigenvalues_of_the_independently_assembled_system(
     np.testing.assert_allclose(zeta[:12], -lam.real / np.abs(lam), rtol=1e-5, atol=1e-8)
     # the films damp the journal modes far beyond the 3 % modal damping
     assert zeta[:12].max() > 0.3 and zeta[:12].min() == pytest.approx(0.03, rel=1e-3)
+
+
+def test_a_field_major_linearisation_steps_as_the_same_bearing_inputs_given_apart():
+    """The structure FMU's inputs viewed in field-major order step the structure to the
+    bit as the same forces, tangents and evaluation point given as separate arrays (a
+    field read from the wrong slice would move the journals); anything but 56
+    contiguous floats is refused."""
+    from cosim.physics.dynamics import BearingLinearisation, field_major_linearisation
+
+    model = GearShaftModel(SystemParameters())
+    rng = np.random.default_rng(8)
+    f, k, c = (
+        rng.normal(0, 500, (4, 2)),
+        rng.normal(0, 1e7, (4, 2, 2)),
+        rng.normal(0, 1e3, (4, 2, 2)),
+    )
+    q, v = rng.normal(0, 1e-5, (4, 2)), rng.normal(0, 1e-3, (4, 2))
+    k += 1e8 * np.eye(2)  # (stiff enough to keep the journals near the centre)
+    c += 1e4 * np.eye(2)
+    values = np.concatenate([a.ravel() for a in (f, k, c, q, v)])
+    outputs = []
+    for lin in (
+        BearingLinearisation(force=f, stiffness=k, damping=c, position=q, velocity=v),
+        field_major_linearisation(values.copy(), 4),
+    ):
+        stepper = StructureStepper(model)
+        stepper.start(model.linear_bearings)
+        for _ in range(3):
+            out = stepper.step(lin)
+        outputs.append(np.concatenate([out.position.ravel(), out.velocity.ravel()]))
+    assert np.array_equal(outputs[0], outputs[1])
+    assert np.max(np.abs(outputs[0])) > 0  # (the step moved)
+    with pytest.raises(ValueError, match="56 contiguous"):
+        field_major_linearisation(values.astype(np.float32), 4)

@@ -96,6 +96,24 @@ class BearingLinearisation:
         return f, self.stiffness, self.damping
 
 
+def field_major_linearisation(values: np.ndarray, n: int) -> BearingLinearisation:
+    """A :class:`BearingLinearisation` of ``n`` bearings viewing one C-contiguous float
+    array of 14 n values in field-major order: F (n, 2) N, K (n, 2, 2) N/m, C (n, 2, 2)
+    N·s/m, q (n, 2) m, v (n, 2) m/s (a structure FMU's inputs). The views are the
+    compiled step's arrays as they are (no conversion per step)."""
+    if values.dtype != np.float64 or not values.flags.c_contiguous or values.size != 14 * n:
+        raise ValueError(f"values must be {14 * n} contiguous float64 numbers")
+    lin = BearingLinearisation(
+        force=values[0 : 2 * n].reshape(n, 2),
+        stiffness=values[2 * n : 6 * n].reshape(n, 2, 2),
+        damping=values[6 * n : 10 * n].reshape(n, 2, 2),
+        position=values[10 * n : 12 * n].reshape(n, 2),
+        velocity=values[12 * n :].reshape(n, 2),
+    )
+    lin.__dict__["_kernel"] = (lin.force, lin.stiffness, lin.damping, lin.position, lin.velocity)
+    return lin
+
+
 @dataclass
 class StepOutputs:
     """What the structure exposes after a step (structure frame, SI).
