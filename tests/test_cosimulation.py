@@ -120,11 +120,11 @@ def test_summary_reports_coupling_statistics(runs):
     assert s["rejected_steps"] == 0  # the paper's case needs no cut step
     # 4 bearings per evaluation round: the predictor round, then one after every
     # structure step except those accepted on Newton's quadratic prediction (from the
-    # last residual, or, for the first update, from the update itself: at most three
-    # steps in four)
-    assert s["bearing_evaluations_per_step"] >= 4 * 1.25
+    # last residual, or, for the first update, from the update itself: at most seven
+    # steps in eight)
+    assert s["bearing_evaluations_per_step"] >= 4 * (1 + 1 / 8)
     assert 0 < s["quadratic_accepts_per_step"] < 1
-    assert 0 <= s["update_accepts_per_step"] <= 0.75
+    assert 0 <= s["update_accepts_per_step"] <= 7 / 8
     accepted = s["quadratic_accepts_per_step"] + s["update_accepts_per_step"]
     assert s["bearing_evaluations_per_step"] == pytest.approx(
         4 * (1 + s["structure_steps_per_step"] - accepted), rel=1e-9

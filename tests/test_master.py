@@ -439,7 +439,7 @@ def test_a_step_retried_after_a_bearing_failure_starts_from_the_same_time(model)
 
 def test_update_convergence_predicts_the_residual_quadratic_in_the_update():
     """r = M d² observed (M = 50): an update whose predicted residual M d² is below a
-    tenth of the tolerance goes unconfirmed, one above does not; never more than three
+    tenth of the tolerance goes unconfirmed, one above does not; never more than seven
     steps in a row, and not before eight observations."""
     tol = 1e-9
     conv = UpdateConvergence(tol)
@@ -448,7 +448,7 @@ def test_update_convergence_predicts_the_residual_quadratic_in_the_update():
     small = np.sqrt(0.1 * tol / 50) * 0.99  # M d² just below 0.1 tol
     assert not conv.below(small)  # seven observations: not yet
     conv.observe(1e-5, 50 * 1e-10)
-    assert [conv.below(small) for _ in range(4)] == [True, True, True, False]
+    assert [conv.below(small) for _ in range(8)] == [True] * 7 + [False]
     conv.observe(small, 50 * small**2)  # the confirmed step
     assert conv.below(small)
     assert not conv.below(small * 1.02)  # M d² just above 0.1 tol
