@@ -444,9 +444,9 @@ def excitation_predictor(mesh_periods, revolution: float | None = None) -> Predi
     and the fastest mesh's period (:class:`MultiPeriodPredictor` on [P, T]); before,
     :class:`PeriodicPredictor` (one mesh) or :class:`MultiPeriodPredictor` on the
     mesh periods. At steady state that guess is so close that a Newton step on the
-    bearings' tangents lands within tolerance: the paper case takes 1.0 coupling
-    iteration a step there (1.70 with the mesh period only), the double reduction
-    1.7 over 256 periods instead of 2.63.
+    bearings' tangents mostly lands within tolerance: the paper case takes 1.08
+    coupling iterations a step there (1.36 over 256 periods, 1.70 with the mesh
+    period only), the double reduction 1.69 over 256 periods instead of 2.63.
 
     Args:
         mesh_periods: each mesh's period in steps (the fastest: a whole number).
