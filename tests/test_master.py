@@ -366,6 +366,11 @@ def test_excitation_predictor_of_one_mesh_removes_the_driving_shafts_revolution(
     # modulation is nearly a quadratic drift over two mesh periods)
     assert type(excitation_predictor([32.0])) is PeriodicPredictor
     assert type(excitation_predictor([32.0], 832.5 + 1 / 3)) is PeriodicPredictor
+    # a run-up's periods change with the speed: the mesh-period predictors only
+    assert type(excitation_predictor([32.0], 832.0, constant_speed=False)) is PeriodicPredictor
+    assert type(excitation_predictor([32.0, 32 * 67 / 21], constant_speed=False)) is (
+        MultiPeriodPredictor
+    )
 
 
 def test_aitken_keeps_converging_without_halving_steps_over_a_thousand_steps(model):

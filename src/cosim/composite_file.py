@@ -122,7 +122,7 @@ class FileCoupledSystem(CoupledSystem):
         setup = system_setup(model, system, self.run.structure, self.run.bearings, roles, self.dt)
         self.structure, self.bearings, self._setup = setup.structure, setup.bearings, setup
         forces = evaluate_bearings(self.bearings, self.structure.interface_outputs())[:, :2]
-        self.master = setup.master(algo, tolerance, model.steps_per_mesh_period)
+        self.master = setup.master(algo, tolerance)
         # ε's clearance: NaN for a spring and a rolling bearing (no ε output)
         self.clearances = np.array(
             [b.clearance if _has_clearance(b) else np.nan for b in system.bearings], float

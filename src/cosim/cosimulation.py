@@ -26,7 +26,7 @@ from cosim import interrupts
 from cosim.errors import CosimError, CosimWarning, InputError, RunFailed
 from cosim.io.recorder import RunRecorder
 from cosim.io.ssp import load_system, read_fmu_description
-from cosim.master.convergence import PeriodicPredictor, excitation_predictor, velocity_scales
+from cosim.master.convergence import excitation_predictor, velocity_scales
 from cosim.master.coupling import make_coupling
 from cosim.master.fmu_components import (
     BEARING_INPUTS,
@@ -637,12 +637,8 @@ def _run(
     if drive is not None:  # a rolling bearing's cage: the step's mean speed
         drive.held = [any(inst is t for t in timed) for inst in run.bearings]
     predictor = None
-    if algo.iterative:  # (a run-up's periods change: the mesh period's predictor)
-        predictor = (
-            excitation_predictor([steps_per_period], revolution)
-            if profile is None
-            else PeriodicPredictor(steps_per_period)
-        )
+    if algo.iterative:
+        predictor = excitation_predictor([steps_per_period], revolution, profile is None)
     recorder = RunRecorder(
         out_dir, steps, revolution, run.clearances, get("static_mesh_force_max"),
         drive=profile is not None,

@@ -41,12 +41,7 @@ from cosim.fmi.system_file import (
     with_parameters,
 )
 from cosim.io.recorder import RunRecorder
-from cosim.master.convergence import (
-    MultiPeriodPredictor,
-    PeriodicPredictor,
-    excitation_predictor,
-    velocity_scales,
-)
+from cosim.master.convergence import excitation_predictor, velocity_scales
 from cosim.master.coupling import make_coupling
 from cosim.master.fmu_components import FMUInstance, StructureComponent
 from cosim.master.jacobian import TANGENT_FIELDS, BearingPorts, bearing_component
@@ -227,7 +222,6 @@ def simulate_system_ssp(
 def _run(
     model, system, spec, sinst, binst, roles, algo, out_dir, periods, tolerance, profile=None
 ) -> dict:
-    spp = model.steps_per_mesh_period
     h = model.time_step
     setup = system_setup(model, system, sinst, binst, roles, h)
     structure, film, bearings = setup.structure, setup.film, setup.bearings
@@ -275,7 +269,7 @@ def _run(
 
         extra.update(profile_summary(profile, h, steps))
         extra["bearing_omega_driven"] = drive.driven
-    master = setup.master(algo, tolerance, spp, constant_speed=profile is None)
+    master = setup.master(algo, tolerance, constant_speed=profile is None)
     extra["bearing_stepped"] = [inst in timed for inst in binst]
     t0 = time.perf_counter()
     t = 0.0
@@ -388,21 +382,14 @@ class SystemSetup:
             )
         return forces
 
-    def master(
-        self, algo, tolerance: float, steps_per_period: int, constant_speed: bool = True
-    ) -> CoSimulation:
+    def master(self, algo, tolerance: float, constant_speed: bool = True) -> CoSimulation:
         """The master of the run, with the predictor of
-        :func:`~cosim.master.convergence.excitation_predictor` at a constant speed
-        (the mesh and driving-shaft periods). On a speed profile the periods change:
-        one mesh, the periodic predictor (``steps_per_period``); several, the
-        multi-period extrapolation of the mesh periods."""
+        :func:`~cosim.master.convergence.excitation_predictor` (the mesh and
+        driving-shaft periods; on a speed profile, ``constant_speed`` False, the
+        mesh periods only)."""
         predictor = None
-        if algo.iterative and constant_speed and self.mesh_periods:
-            predictor = excitation_predictor(self.mesh_periods, self.revolution)
-        elif algo.iterative and len(self.mesh_periods) == 1:
-            predictor = PeriodicPredictor(steps_per_period)
-        elif algo.iterative and len(self.mesh_periods) > 1:
-            predictor = MultiPeriodPredictor(self.mesh_periods)
+        if algo.iterative and self.mesh_periods:
+            predictor = excitation_predictor(self.mesh_periods, self.revolution, constant_speed)
         return CoSimulation(
             self.structure, self.bearings, algo, self.clearances, self.speeds, tolerance,
             predictor=predictor, timed=TimedBearings(self.timed),

@@ -146,12 +146,16 @@ class QuadraticConvergence:
             self._ratios.append(next_residual / residual**2)
 
     def next_below(self, residual: float) -> bool:
-        if len(self._ratios) < self._minimum or residual > 1e3 * self.tolerance:
+        return residual <= 1e3 * self.tolerance and self._predicted_below(residual)
+
+    def _predicted_below(self, x: float) -> bool:
+        """Enough observations, and M x² below safety · tolerance (a NaN x: False)."""
+        if len(self._ratios) < self._minimum:
             return False
-        return max(self._ratios) * residual**2 <= self.safety * self.tolerance
+        return max(self._ratios) * x**2 <= self.safety * self.tolerance
 
 
-class UpdateConvergence:
+class UpdateConvergence(QuadraticConvergence):
     """Predicts the residual after a step's first Newton update from the update itself,
     r ≈ M d², to skip the evaluation that would confirm it.
 
@@ -175,9 +179,8 @@ class UpdateConvergence:
     def __init__(
         self, tolerance: float, safety: float = 0.1, memory: int = 32, confirm_every: int = 8
     ) -> None:
-        self.tolerance, self.safety, self.confirm_every = tolerance, safety, confirm_every
-        self._ratios: deque[float] = deque(maxlen=memory)
-        self._minimum = max(4, memory // 4)  # observations before predicting
+        super().__init__(tolerance, safety, memory)
+        self.confirm_every = confirm_every
         self._skipped = 0  # steps accepted unconfirmed since the last confirmed one
 
     def observe(self, update: float, residual: float) -> None:
@@ -190,9 +193,7 @@ class UpdateConvergence:
     def below(self, update: float) -> bool:
         """Whether the residual after the update d is predicted below safety · tolerance
         (and this step may go unconfirmed); counts the step as skipped if so."""
-        if len(self._ratios) < self._minimum or self._skipped >= self.confirm_every - 1:
-            return False
-        if not max(self._ratios) * update**2 <= self.safety * self.tolerance:  # (NaN: no)
+        if self._skipped >= self.confirm_every - 1 or not self._predicted_below(update):
             return False
         self._skipped += 1
         return True
@@ -428,8 +429,10 @@ class StagedPredictor(Predictor):
         return self.stages[-1].predict(dt)
 
 
-def excitation_predictor(mesh_periods, revolution: float | None = None) -> Predictor:
-    """The interface predictor for a gear train at constant speed.
+def excitation_predictor(
+    mesh_periods, revolution: float | None = None, constant_speed: bool = True
+) -> Predictor:
+    """The interface predictor for a gear train.
 
     The journal motion repeats with each mesh's period, and it is modulated by the
     shafts' revolutions (unbalance) and, with several meshes, by their combination
@@ -451,6 +454,8 @@ def excitation_predictor(mesh_periods, revolution: float | None = None) -> Predi
     Args:
         mesh_periods: each mesh's period in steps (the fastest: a whole number).
         revolution: the driving shaft's revolution in steps (None: not used).
+        constant_speed: False on a speed profile, whose periods change with the
+            speed: then only the mesh-period predictor.
     """
     mesh_periods = sorted(float(p) for p in mesh_periods)
     fastest = mesh_periods[0]
@@ -458,6 +463,8 @@ def excitation_predictor(mesh_periods, revolution: float | None = None) -> Predi
         base: Predictor = PeriodicPredictor(round(fastest))
     else:
         base = MultiPeriodPredictor(mesh_periods)
+    if not constant_speed:
+        return base
     lag = None
     if revolution is not None:
         lag = common_period([*mesh_periods, revolution])

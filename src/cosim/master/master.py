@@ -319,9 +319,11 @@ class CoSimulation:
         current = self._tangents_current()  # (quadratic convergence needs exact tangents)
         for iteration in range(1, self.max_iterations + 1):
             u_out = self._structure_step(saved, t, h, evals, u, restore=iteration > 1)
+            if iteration == 1 and current:  # the first update, as the criterion measures it
+                update = self.criterion(h).measure((u_out - u).ravel())
             if current and (
                 (previous is not None and self.quadratic.next_below(previous))
-                or (iteration == 1 and self._first_update_below(u, u_out, h))
+                or (iteration == 1 and self.first_update.below(update))
             ):
                 # Quadratic regime: this step applied a correction whose own
                 # residual is predicted far below tolerance. Accept; the film
@@ -337,7 +339,7 @@ class CoSimulation:
             if previous is not None and current:
                 self.quadratic.observe(previous, measure)
             if iteration == 1 and current and u_next is u_out:
-                self.first_update.observe(self._update, measure)
+                self.first_update.observe(update, measure)
             if measure <= self.tolerance and u_next is u_out:
                 self.last_forces = evals_next[:, :2].copy()
                 return iteration
@@ -347,12 +349,6 @@ class CoSimulation:
             previous = measure if u_next is u_out else None
             u, evals = u_next, evals_next
         self._not_converged(saved, t, h, measure)
-
-    def _first_update_below(self, u: np.ndarray, u_out: np.ndarray, h: float) -> bool:
-        """Whether the residual after the step's first update u → u_out is predicted
-        below tolerance (:class:`~cosim.master.convergence.UpdateConvergence`)."""
-        self._update = self.criterion(h).measure((u_out - u).ravel())
-        return self.first_update.below(self._update)
 
     def _fixed_point(self, saved, t: float, h: float, u: np.ndarray, evals: np.ndarray) -> int:
         """Aitken / IQN-ILS: constant forces per structure step; the coupling

@@ -77,18 +77,14 @@ class BearingLinearisation:
     velocity: np.ndarray = field(default_factory=lambda: np.zeros((N_BEARINGS, 2)))
 
     def kernel_form(self):
-        """(BEARINGS_AFFINE, affine arrays) for a compiled step (kept while the five
-        arrays are the same objects: a co-simulation re-steps one set of inputs)."""
+        """(BEARINGS_AFFINE, affine arrays) for a compiled step: the five arrays as they
+        are when :func:`field_major_linearisation` made them (and they are still these
+        objects), else converted."""
         given = (self.force, self.stiffness, self.damping, self.position, self.velocity)
         kept = self.__dict__.get("_kernel")
         if kept is not None and all(a is b for a, b in zip(kept, given, strict=True)):
             return BEARINGS_AFFINE, kept
-        arrays = affine_arrays(*given)
-        # kept only when they are the arrays themselves (a change in place then shows)
-        self.__dict__["_kernel"] = (
-            arrays if all(a is b for a, b in zip(arrays, given, strict=True)) else None
-        )
-        return BEARINGS_AFFINE, arrays
+        return BEARINGS_AFFINE, affine_arrays(*given)
 
     def evaluate(self, q: np.ndarray, qdot: np.ndarray, t: float):
         """Bearing model interface: forces (nb, 2) and tangents at q, q̇ (nb, 2)."""
