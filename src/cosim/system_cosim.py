@@ -52,6 +52,7 @@ from cosim.master.master import (
     follows_its_own_time,
 )
 from cosim.monolithic import system_run_layout
+from cosim.physics.structure import affine_arrays, affine_forces_at
 
 
 class SystemFMUStructure(StructureComponent):
@@ -370,16 +371,20 @@ class SystemSetup:
     k_spring: np.ndarray
     c_spring: np.ndarray
 
+    def __post_init__(self) -> None:
+        # the springs as the affine bearing model F = −K q − C q̇ (cosim.physics)
+        n = len(self.springs)
+        zeros = np.zeros((n, 2))
+        self._springs = affine_arrays(zeros, self.k_spring, self.c_spring, zeros, zeros)
+        self._spring_rows = np.array(self.springs, dtype=np.int64)
+
     def bearing_forces(self, motion: np.ndarray, film_forces: np.ndarray) -> np.ndarray:
         """Every bearing's force (N, 2) N as results.csv has it: the film bearings'
         ``film_forces``, the springs' −K q − C q̇ at ``motion`` (N, 4) m, m/s."""
-        forces = np.zeros((len(motion), 2))
+        forces = np.empty((len(motion), 2))
         forces[self.film] = film_forces
         if self.springs:
-            q, v = motion[self.springs, :2], motion[self.springs, 2:]
-            forces[self.springs] = -np.einsum("bij,bj->bi", self.k_spring, q) - np.einsum(
-                "bij,bj->bi", self.c_spring, v
-            )
+            forces[self.springs] = affine_forces_at(self._springs, motion, self._spring_rows)
         return forces
 
     def master(self, algo, tolerance: float, constant_speed: bool = True) -> CoSimulation:

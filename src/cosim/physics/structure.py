@@ -145,6 +145,23 @@ def evaluate_affine(arrays, q, qdot):
     return _affine_bearings(*arrays, _floats(q), _floats(qdot))
 
 
+@njit
+def _affine_at_rows(f0, k, c, q0, v0, motion, rows):
+    n = rows.size
+    q, qdot = np.empty((n, 2)), np.empty((n, 2))
+    for i in range(n):
+        q[i, 0], q[i, 1] = motion[rows[i], 0], motion[rows[i], 1]
+        qdot[i, 0], qdot[i, 1] = motion[rows[i], 2], motion[rows[i], 3]
+    return _affine_bearings(f0, k, c, q0, v0, q, qdot)[0]
+
+
+def affine_forces_at(arrays, motion: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """F (len(rows), 2) N of an affine bearing model (:func:`affine_arrays`, one bearing
+    per row index) at the journal motion ``motion[rows]`` = (x, y, vx, vy) m, m/s
+    (``motion`` a C-contiguous (N, 4) float array, ``rows`` int)."""
+    return _affine_at_rows(*arrays, motion, rows)
+
+
 def film_arrays(bearings, speeds) -> np.ndarray:
     """(nb, 5) rows (radius m, length m, clearance m, viscosity Pa·s, speed rad/s)."""
     return np.array(
