@@ -22,8 +22,9 @@ First (``--ratios-only``: only this), the figures of issue 24 and issue 19 item 
 the cost of a run through the FMUs against the monolithic run of the same system,
 for the paper case and the double-reduction example, per step (the stepping
 wall time each summary gives, ``stepping_wall_time_s``: the loop over the steps
-and their recording, without the model build, FMU loading or static state;
-medians of interleaved repeats in this process)
+and their recording, without the model build, FMU loading or static state; the
+median over interleaved repeats in this process of each FMU run's time over the
+monolithic run's right after it)
 and for whole ``cosim run`` processes (start-up, FMU loading and the static
 state included; paired runs, the median of the pair ratios of user + system
 CPU seconds, which a loaded machine disturbs less than wall time; wall too).
@@ -99,13 +100,17 @@ def fmu_ratios(periods: int, repeats: int, process_pairs: int) -> None:
                 wall.append(pair[0][1] / pair[1][1])
         fc, mc = statistics.median(cpus["fmus"]), statistics.median(cpus["mono"])
         fw, mw = statistics.median(walls["fmus"]), statistics.median(walls["mono"])
+        # each FMU run against the monolithic run right after it: a machine whose speed
+        # drifts (shared cores) moves both alike
+        pairs = [f / m for f, m in zip(walls["fmus"], walls["mono"], strict=True)]
         print(
-            f"{label:16s} through the FMUs / monolithic: per step {fw / mw:.2f}x "
-            f"({fw / steps * 1e6:.0f} / {mw / steps * 1e6:.0f} us a step: the stepping wall "
+            f"{label:16s} through the FMUs / monolithic: per step {statistics.median(pairs):.2f}x "
+            f"(median of {repeats} pairs, {min(pairs):.2f}-{max(pairs):.2f}; "
+            f"{fw / steps * 1e6:.0f} / {mw / steps * 1e6:.0f} us a step: the stepping wall "
             f"time each summary gives, stepping_wall_time_s, the loop over the steps with "
             f"their recording), {fc / mc:.2f}x the run's CPU time in this process (set-up "
             f"included); {steps} steps, {iterations:.2f} coupling iterations and "
-            f"{evaluations:.2f} bearing evaluations a step, medians of {repeats}. Whole "
+            f"{evaluations:.2f} bearing evaluations a step. Whole "
             f"process {statistics.median(cpu):.2f}x CPU, {statistics.median(wall):.2f}x wall "
             f"(medians of {process_pairs} paired cosim run processes)"
         )
@@ -128,7 +133,7 @@ def main() -> None:
     parser.add_argument(
         "--fixed-point-periods", type=int, default=32, help="mesh periods for aitken / iqn-ils"
     )
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument(
         "--process-pairs", type=int, default=3,
         help="paired whole-process runs for the FMU / monolithic ratios",
