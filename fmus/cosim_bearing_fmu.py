@@ -30,6 +30,7 @@ from cosim.physics.bearing import (  # noqa: E402
     film_values_function,
     static_equilibrium,
 )
+from cosim.physics.film_kernels import film_status_function  # noqa: E402
 
 release(__file__, _ADDED)
 
@@ -54,6 +55,9 @@ class ShortJournalBearing(FilmBearingSlave):
         if self._film_of[0] is not bearing:  # (a new bearing after a parameter change)
             self._film_of = (bearing, film_values_function(bearing))
         return self._film_of[1](x, y, vx, vy, omega)
+
+    def _film_kernel(self):
+        return film_status_function(self._journal_bearing())
 
     def _static_equilibrium(self, load, omega):
         return static_equilibrium(self._journal_bearing(), load, omega)

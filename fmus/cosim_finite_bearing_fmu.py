@@ -55,6 +55,7 @@ from cosim.fmi.ports import (  # noqa: E402
     MAX_GROOVES,
     TABLE_FOLDER,
 )
+from cosim.physics.film_kernels import finite_film_status_function  # noqa: E402
 from cosim.physics.finite_bearing import (  # noqa: E402
     Groove,
     ReynoldsGrid,
@@ -103,6 +104,11 @@ class FiniteJournalBearing(FilmBearingSlave):
                 )
             )  # fmt: skip
         return finite_film_values(self._journal_bearing(), x, y, vx, vy, omega, self._table())
+
+    def _film_kernel(self):
+        if self._grooves():  # a direct solve per evaluation: the kernel would gain nothing
+            return False
+        return finite_film_status_function(self._journal_bearing(), self._table())
 
     def _static_equilibrium(self, load, omega):
         grooves = self._grooves()

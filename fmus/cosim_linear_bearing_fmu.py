@@ -33,6 +33,7 @@ from cosim.fmi.bearing_slave import BearingSlave  # noqa: E402
 from cosim.fmi.ports import bearing_output_values, non_finite_inputs  # noqa: E402
 from cosim.physics.bearing import JournalBearing, static_equilibrium  # noqa: E402
 from cosim.physics.dynamics import BearingLinearisation  # noqa: E402
+from cosim.physics.structure import evaluate_affine  # noqa: E402
 
 release(__file__, _ADDED)
 
@@ -71,6 +72,8 @@ class LinearJournalBearing(BearingSlave):
         super().__init__(**kwargs)
         self._lin = None  # (bearing, StaticSolution, BearingLinearisation)
         self._frozen = False
+        # (the _lin they belong to, its kernel_form arrays, K and C as a tuple)
+        self._affine = (None, None, ())
 
     def _dependency(self, name):
         return _DEPENDS.get(name, ((), ""))
@@ -109,18 +112,27 @@ class LinearJournalBearing(BearingSlave):
 
     def _evaluate(self) -> list[float]:
         try:
-            bearing, st, model = self._linearisation()
-            x, y, vx, vy = (self._input(n) for n in ("x", "y", "vx", "vy"))
+            lin = self._linearisation()
+            x, y = self._input("x"), self._input("y")
         except CosimError as err:
             self.log(f"{self.instance_name}: {err}", Fmi2Status.error)
             raise
-        bad = non_finite_inputs(self.instance_name, x=x, y=y, vx=vx, vy=vy)
-        if bad:
-            return self._nan_outputs(bad, bearing, x, y, vx, vy)
-        f, k, c = (a[0] for a in model.evaluate(np.array([[x, y]]), np.array([[vx, vy]]), 0.0))
+        bearing, st, model = lin
+        vx, vy = self._in["vx"], self._in["vy"]
+        finite = math.isfinite
+        if not (finite(x) and finite(y) and finite(vx) and finite(vy)):  # (then the message)
+            bad = non_finite_inputs(self.instance_name, x=x, y=y, vx=vx, vy=vy)
+            if bad:
+                return self._nan_outputs(bad, bearing, x, y, vx, vy)
+        if self._affine[0] is not lin:  # what model.evaluate converts on every call
+            k, c = model.stiffness[0], model.damping[0]
+            tangents = (*k.ravel().tolist(), *c.ravel().tolist())
+            self._affine = (lin, model.kernel_form()[1], tangents)
+        _, arrays, tangents = self._affine
+        f = evaluate_affine(arrays, np.array([[x, y]]), np.array([[vx, vy]]))[0][0]
         eps = math.hypot(x, y) / bearing.clearance
         film = (
-            float(f[0]), float(f[1]), *k.ravel().tolist(), *c.ravel().tolist(),
+            float(f[0]), float(f[1]), *tangents,
             eps, bearing.clearance * (1.0 - eps), float(st.film.p_max),
         )  # fmt: skip
         self._out = bearing_output_values(film, x, y, vx, vy)

@@ -36,6 +36,7 @@ from cosim.errors import BearingContactError, CosimError
 from cosim.fmi.ports import (
     BEARING_GEOMETRY,
     BEARING_INPUTS,
+    BEARING_OUTPUT_NAMES,
     BEARING_OUTPUTS,
     EVAL_ECHO,
     Ports,
@@ -51,6 +52,9 @@ from cosim.physics.bearing import JournalBearing
 
 _MOTION = ("x", "y", "vx", "vy")  # the inputs that change every evaluation
 _INPUT_NAMES = tuple(name for name, _, _ in BEARING_INPUTS)
+#: the outputs the co-simulation master reads in one getReal per evaluation
+#: (cosim.master.components.EVALUATION_FIELDS): the first ten outputs
+_FORCES = BEARING_OUTPUT_NAMES[:10]
 
 #: The parameter ``static_load`` of the non-linear bearings (name, kind, unit,
 #: description, default: the paper's bearing 1).
@@ -120,6 +124,19 @@ class BearingSlave(Fmi2Slave):
         ports.output_block(block, self._outputs)
         ports.input_array({n: i for i, n in enumerate(_MOTION)}, self._store_motion)
         self.ports = ports
+        self._fast_refs(block)
+
+    def _fast_refs(self, block: dict[str, int]) -> None:
+        """The value-reference lists of the master's evaluation (:meth:`set_real`,
+        :meth:`get_real`): x, y, vx, vy set together, the ten forces and tangents
+        read together. None (never equal to a list) where the fast path does not
+        apply: a subclass that stores the motion its own way, or outputs whose
+        first ten are not the forces and tangents read from the output block."""
+        refs = {v.name: v.value_reference for v in self.vars.values()}
+        own_store = type(self)._store_motion is not BearingSlave._store_motion
+        self._motion_refs = None if own_store else [refs[n] for n in _MOTION]
+        forces = all(block.get(name) == i for i, name in enumerate(_FORCES))
+        self._force_refs = [refs[n] for n in _FORCES] if forces else None
 
     # -- what the bearing model defines ---------------------------------------
 
@@ -192,7 +209,24 @@ class BearingSlave(Fmi2Slave):
         return lambda: self._outputs()[i]
 
     def _outputs(self) -> list[float]:
-        return self._out if self._out is not None else self._evaluate()
+        out = self._out
+        if out is None:
+            return self._evaluate()
+        if out.__class__ is tuple:  # the forces only, from :meth:`_forces`
+            return self._complete(out)
+        return out
+
+    def _forces(self) -> list[float]:
+        """The ten forces and tangents at the current inputs, ``_out`` None (a new list).
+
+        A subclass may answer them faster and store in ``_out``, instead of the
+        outputs' list, a tuple (status, the ten forces and tangents, ...) that
+        :meth:`_complete` turns into that list when another output is read."""
+        return self._outputs()[:10]
+
+    def _complete(self, partial: tuple) -> list[float]:
+        """The outputs' list from the tuple :meth:`_forces` stored in ``_out`` (stored)."""
+        raise NotImplementedError  # pragma: no cover - only a subclass stores a tuple
 
     def _input(self, name: str) -> float:
         value = self._in[name]
@@ -225,8 +259,28 @@ class BearingSlave(Fmi2Slave):
     def _get_fmu_state(self) -> dict:
         return {"par": dict(self._par), "in": dict(self._in)}
 
-    get_real = get_real
-    set_real = set_real
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        """fmi2SetReal: the master's x, y, vx, vy in one store, else
+        :func:`cosim.fmi.ports.set_real` (as :meth:`_store_motion` does it)."""
+        if vrs.__class__ is list and vrs == self._motion_refs:
+            inputs = self._in
+            inputs["x"], inputs["y"], inputs["vx"], inputs["vy"] = values
+            self._out = None
+            return
+        set_real(self, vrs, values)
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        """fmi2GetReal: the master's ten forces and tangents from :meth:`_forces`
+        or the stored outputs, else :func:`cosim.fmi.ports.get_real`."""
+        if vrs.__class__ is list and vrs == self._force_refs:
+            out = self._out
+            if out is None:
+                return self._forces()
+            if out.__class__ is tuple:
+                return list(out[1:11])
+            return out[:10]
+        return get_real(self, vrs)
+
     _fmu_state_to_bytes = staticmethod(state_to_bytes)
     _fmu_state_from_bytes = staticmethod(state_from_bytes)
 
@@ -250,6 +304,8 @@ class FilmBearingSlave(BearingSlave):
         super().__init__(**kwargs)
         self._bearing = None
         self._static = None
+        #: the film kernel of :meth:`_film_kernel` (None: not made yet, False: none)
+        self._kernel = None
 
     @abstractmethod
     def _film(self, x: float, y: float, vx: float, vy: float, omega: float) -> tuple[float, ...]:
@@ -258,6 +314,14 @@ class FilmBearingSlave(BearingSlave):
     @abstractmethod
     def _static_equilibrium(self, load: tuple[float, float], omega: float):
         """The StaticSolution of the bearing under ``load`` (N) at ``omega`` (rad/s)."""
+
+    def _film_kernel(self):
+        """``kernel(x, y, vx, vy, omega)`` -> (status, FilmState fields) of the current
+        parameters (:mod:`cosim.physics.film_kernels`): the numbers of :meth:`_film`
+        when status is 0; or False (no such kernel: every evaluation goes through
+        :meth:`_evaluate`). Called after an evaluation through :meth:`_film` succeeded
+        (what it needs is built then)."""
+        return False
 
     def _journal_bearing(self) -> JournalBearing:
         if self._bearing is None:
@@ -271,7 +335,7 @@ class FilmBearingSlave(BearingSlave):
         self._journal_bearing()
 
     def _parameters_changed(self) -> None:
-        self._bearing = self._static = self._out = None
+        self._bearing = self._static = self._out = self._kernel = None
 
     def _omega_changed(self) -> None:
         self._static = None
@@ -312,6 +376,34 @@ class FilmBearingSlave(BearingSlave):
             self.log(f"{self.instance_name}: {err}", Fmi2Status.error)
             raise
         self._out = bearing_output_values(film, x, y, vx, vy)
+        return self._out
+
+    def _forces(self) -> list[float]:
+        # the master's evaluation: the film kernel at set, finite, plain-float inputs
+        # (any other case, and a state outside the model, through _evaluate, with
+        # its messages); the outputs' list is only built when another output is read
+        kernel = self._kernel
+        if kernel:
+            i = self._in
+            x, y, vx, vy, omega = i["x"], i["y"], i["vx"], i["vy"], i["omega"]
+            if (
+                x.__class__ is float and y.__class__ is float and vx.__class__ is float
+                and vy.__class__ is float and omega.__class__ is float
+            ):  # fmt: skip
+                s = x + y + vx + vy + omega
+                if s - s == 0.0:  # (finite: then all are)
+                    r = kernel(x, y, vx, vy, omega)
+                    if r[0] == 0:
+                        self._out = r
+                        return list(r[1:11])
+        out = self._evaluate()
+        if kernel is None and out[0] == out[0]:  # (not NaN: _film answered)
+            self._kernel = self._film_kernel()
+        return out[:10]
+
+    def _complete(self, partial: tuple) -> list[float]:
+        i = self._in
+        self._out = bearing_output_values(partial[1:], i["x"], i["y"], i["vx"], i["vy"])
         return self._out
 
     def _set_fmu_state(self, state: dict) -> None:
