@@ -12,6 +12,16 @@ model's range). A slave script in ``fmus/`` then only names its film model:
 ``class ShortJournalBearing(FilmBearingSlave):`` with its description,
 parameters and the physics calls of :mod:`cosim.physics`.
 
+The master's evaluation, one setReal of x, y, vx, vy and one getReal of the ten
+forces and tangents (those value-reference lists, in that order), takes a short
+path: :meth:`BearingSlave.set_real` stores the four inputs at once and
+:meth:`BearingSlave.get_real` asks :meth:`BearingSlave._forces`, which a film
+bearing answers from its film kernel (:mod:`cosim.physics.film_kernels`) at
+set, finite, plain-float inputs inside the model, building the list of all the
+outputs only when another one is read. Everything else (other lists, unset x or
+y, non-finite input, a state outside the model) takes the general path, with the
+same numbers and messages.
+
 pythonfmu 0.7 finds a script's slave class through the class hierarchy, so a
 subclass of these serves: its builder takes the non-abstract ``Fmi2Slave``
 subclass with the longest MRO among the script's names (``get_model_class``),
@@ -319,8 +329,9 @@ class FilmBearingSlave(BearingSlave):
         """``kernel(x, y, vx, vy, omega)`` -> (status, FilmState fields) of the current
         parameters (:mod:`cosim.physics.film_kernels`): the numbers of :meth:`_film`
         when status is 0; or False (no such kernel: every evaluation goes through
-        :meth:`_evaluate`). Called after an evaluation through :meth:`_film` succeeded
-        (what it needs is built then)."""
+        :meth:`_evaluate`). Called at exitInitializationMode (after :meth:`_prepare`)
+        and, after a parameter change, once an evaluation through :meth:`_film`
+        succeeded (what it needs is built then)."""
         return False
 
     def _journal_bearing(self) -> JournalBearing:
@@ -377,6 +388,11 @@ class FilmBearingSlave(BearingSlave):
             raise
         self._out = bearing_output_values(film, x, y, vx, vy)
         return self._out
+
+    def exit_initialization_mode(self) -> None:
+        super().exit_initialization_mode()
+        # (its compilation or cache load here, not in the first evaluation)
+        self._kernel = self._film_kernel()
 
     def _forces(self) -> list[float]:
         # the master's evaluation: the film kernel at set, finite, plain-float inputs
