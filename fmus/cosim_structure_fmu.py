@@ -69,6 +69,7 @@ The FMU bundles the ``cosim`` package in its resources and imports that copy.
 
 import sys
 from dataclasses import replace
+from operator import itemgetter
 from pathlib import Path
 
 # The slave's folder (the FMU's resources) holds the bootstrap and the bundled cosim.
@@ -86,11 +87,11 @@ from cosim.errors import CosimError  # noqa: E402
 from cosim.fmi.ports import (  # noqa: E402
     TABLE_FOLDER,
     Ports,
-    get_real,
-    set_real,
     state_from_bytes,
     state_to_bytes,
 )
+from cosim.fmi.ports import get_real as _ports_get_real  # noqa: E402
+from cosim.fmi.ports import set_real as _ports_set_real  # noqa: E402
 from cosim.fmi.system import (  # noqa: E402
     BEARING_INPUT_FIELDS,
     BEARING_OUTPUT_FIELDS,
@@ -102,11 +103,7 @@ from cosim.fmi.system import (  # noqa: E402
     system_parameters,
 )
 from cosim.physics.drive import sub_step_targets  # noqa: E402
-from cosim.physics.dynamics import (  # noqa: E402
-    BearingLinearisation,
-    StructureStepper,
-    field_major_linearisation,
-)
+from cosim.physics.dynamics import StructureStepper, field_major_linearisation  # noqa: E402
 from cosim.physics.finite_bearing_table import add_table_folder, find_table  # noqa: E402
 from cosim.physics.structure import N_BEARINGS, SystemParameters  # noqa: E402
 from cosim.stepping import STEP_MATCH, communication_sub_steps  # noqa: E402
@@ -121,7 +118,24 @@ _FIELD_MAJOR = np.array(
     [b * _WIDTH + j for lo, hi in ((0, 2), (2, 6), (6, 10), (10, 12), (12, 14))
      for b in range(N_BEARINGS) for j in range(lo, hi)]
 )  # fmt: skip
-_ALL_INPUTS = np.arange(N_BEARINGS * _WIDTH)
+#: the inverse: the field-major place of each flat bearing-input index b * width + j
+_SLOT = np.argsort(_FIELD_MAJOR)
+#: the output block's values from (journal positions, velocities, mesh force and TE,
+#: wheel motion) flattened and joined: per bearing x, y, vx, vy, then the globals
+_BLOCK_ORDER = [
+    *(k for b in range(N_BEARINGS) for k in (2 * b, 2 * b + 1, 8 + 2 * b, 9 + 2 * b)),
+    *range(16, 22),
+]
+_JOURNALS = itemgetter(*_BLOCK_ORDER[:18])  # journal motion, mesh force, TE
+_BLOCK = itemgetter(*_BLOCK_ORDER)
+
+
+def _block_source(out) -> list[float]:
+    """The outputs' numbers in the order :data:`_BLOCK_ORDER` picks from."""
+    return [
+        *out.position.ravel().tolist(), *out.velocity.ravel().tolist(),
+        out.mesh_force, out.transmission_error, *out.wheel_motion.ravel().tolist(),
+    ]  # fmt: skip
 
 
 def _stepper(model) -> StructureStepper:
@@ -153,9 +167,13 @@ class GearShaftStructure(Fmi2Slave):
         if self.resources:  # the finite-bearing tables this FMU ships (film_model = 1)
             add_table_folder(Path(self.resources) / TABLE_FOLDER)
         self._par = parameter_values(_PAPER)
-        self._u = np.zeros((N_BEARINGS, len(BEARING_INPUT_FIELDS)))  # effective inputs
-        self._set = np.zeros(self._u.shape, dtype=bool)  # set by the importer
-        self._all_set = np.ones(self._u.shape, dtype=bool)
+        # The effective bearing inputs, in field-major order (_FIELD_MAJOR): one buffer
+        # written in place, whose views are the linearisation every step takes (the
+        # compiled step's arrays as they are); a saved FMU state holds a copy.
+        self._inputs = np.zeros(N_BEARINGS * _WIDTH)
+        self._bearings = field_major_linearisation(self._inputs, N_BEARINGS)
+        self._set = np.zeros(self._inputs.shape, dtype=bool)  # set by the importer (same order)
+        self._all_set = np.ones(self._inputs.shape, dtype=bool)
         self._all_set.flags.writeable = False
         self._model = None
         self._stepper = None
@@ -214,9 +232,12 @@ class GearShaftStructure(Fmi2Slave):
         names += [name for name, _, _ in STRUCTURE_OUTPUTS[:6]]
         ports.output_block({n: i for i, n in enumerate(names)}, self._output_list)
         self._listed = (None, [])  # (StepOutputs, its values in block order)
-        self._block = np.zeros(len(names))  # (the block's values before the list)
-        self._lin = (-1, None, None)  # (inputs version, inputs array, BearingLinearisation)
-        self._all_plan = None  # the setReal plan that sets every bearing input in order
+        # the master's calls, served without the general plans: setReal of every
+        # bearing input in order, getReal of the journal motion, mesh force and TE
+        refs = {v.name: v.value_reference for v in self.vars.values()}
+        self._all_inputs = [refs[f"b{b + 1}_{f}"] for b in range(N_BEARINGS)
+                            for f, _, _ in BEARING_INPUT_FIELDS]  # fmt: skip
+        self._journals = [refs[n] for n in names[:18]]
         self.ports = ports
 
     # -- variable access ---------------------------------------------------
@@ -237,9 +258,11 @@ class GearShaftStructure(Fmi2Slave):
         self._stepper = None
 
     def _in_getter(self, b, j):
+        slot = int(_SLOT[b * len(BEARING_INPUT_FIELDS) + j])
+
         def getter():
             self._ensure_model()
-            return float(self._u[b, j])
+            return float(self._inputs[slot])
 
         return getter
 
@@ -248,32 +271,39 @@ class GearShaftStructure(Fmi2Slave):
         return lambda value: self._store_inputs(flat, [value])
 
     def _store_inputs(self, flat_indices, values) -> None:
+        """Store ``values`` at the flat bearing-input indices b * width + j."""
         self._inputs_version += 1
-        if flat_indices is self._all_plan or (
-            self._all_plan is None and np.array_equal(flat_indices, _ALL_INPUTS)
-        ):  # the master's setReal of every input: a new array (no fancy store)
-            self._all_plan = flat_indices
-            self._u = np.array(values, dtype=float).reshape(self._u.shape)
-            self._set = self._all_set
-            return
-        flat_indices = np.asarray(flat_indices)
-        self._u.flat[flat_indices] = values
+        slots = _SLOT[np.asarray(flat_indices)]
+        self._inputs[slots] = values
         if self._set is not self._all_set:  # (once all are set, the shared all-true mask)
-            self._set.flat[flat_indices] = True
+            self._set[slots] = True
             if self._set.all():
                 self._set = self._all_set
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        """fmi2SetReal. Every bearing input in order (the master's call each coupling
+        iteration): one store into the field-major buffer; anything else: the ports'."""
+        if vrs.__class__ is list and vrs == self._all_inputs:
+            self._inputs[_SLOT] = values
+            self._inputs_version += 1
+            self._set = self._all_set
+            return
+        _ports_set_real(self, vrs, values)
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        """fmi2GetReal. The journal motion, mesh force and TE in block order (the
+        master's read each step) straight from the step's outputs; else the ports'."""
+        if vrs.__class__ is list and vrs == self._journals and not self._initialising:
+            stepper = self._stepper
+            if stepper is not None:
+                return list(_JOURNALS(_block_source(stepper.outputs)))
+        return _ports_get_real(self, vrs)
 
     def _output_list(self) -> list[float]:
         """Journal motion per bearing, mesh force, TE, wheel motion (block order)."""
         out = self._started().outputs
         if self._listed[0] is not out:
-            block = self._block
-            motion = block[: 4 * N_BEARINGS].reshape(N_BEARINGS, 4)
-            motion[:, :2], motion[:, 2:] = out.position, out.velocity
-            block[4 * N_BEARINGS] = out.mesh_force
-            block[4 * N_BEARINGS + 1] = out.transmission_error
-            block[4 * N_BEARINGS + 2 :] = out.wheel_motion.ravel()
-            self._listed = (out, block.tolist())
+            self._listed = (out, list(_BLOCK(_block_source(out))))
         return self._listed[1]
 
     def _journal_getter(self, b, j):
@@ -321,8 +351,8 @@ class GearShaftStructure(Fmi2Slave):
             except CosimError as err:
                 self.log(f"{self.instance_name}: {err}", Fmi2Status.error)
                 raise
-            defaults = static_bearing_inputs(self._model)
-            self._u = np.where(self._set, self._u, defaults)
+            defaults = static_bearing_inputs(self._model).reshape(-1)[_FIELD_MAJOR]
+            self._inputs[:] = np.where(self._set, self._inputs, defaults)
         return self._model
 
     def _warn_if_tables_are_built(self, params: SystemParameters) -> None:
@@ -348,7 +378,7 @@ class GearShaftStructure(Fmi2Slave):
             model = self._ensure_model()
             stepper = _stepper(model)
             if follow and self._set.any():  # the equilibrium on the importer's bearings
-                bearings = self._linearisation()
+                bearings = self._bearings
                 try:
                     x0 = model.static_under(bearings)
                 except (CosimError, np.linalg.LinAlgError) as err:
@@ -364,16 +394,6 @@ class GearShaftStructure(Fmi2Slave):
             self._stepper = stepper
             self._started_at = self._inputs_version
         return self._stepper
-
-    def _linearisation(self) -> BearingLinearisation:
-        """The bearing inputs as the step takes them, once per set of inputs: views of
-        one new array in field-major order (C-contiguous: no conversion in the compiled
-        step; new: a step may keep them while the inputs change)."""
-        version, inputs, lin = self._lin
-        if version != self._inputs_version or inputs is not self._u:
-            lin = field_major_linearisation(self._u.reshape(-1)[_FIELD_MAJOR], N_BEARINGS)
-            self._lin = (self._inputs_version, self._u, lin)
-        return lin
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None) -> None:
         self._refuse_second_initialisation("fmi2SetupExperiment")
@@ -399,6 +419,25 @@ class GearShaftStructure(Fmi2Slave):
         self._initialising = False
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        stepper = self._stepper
+        if (
+            stepper is not None
+            and not self._initialising
+            and not self._reinitialised
+            and self._drive_in["speed_in"] is None
+            and self._drive_in["torque_in"] is None
+        ):
+            # The master's step: one Newmark step of dt, no drive input, in time. The
+            # general path's checks and sub-step rule give the same single step.
+            dt = stepper.dt
+            if abs(step_size - dt) <= STEP_MATCH * step_size and abs(
+                current_time - stepper.state.time
+            ) <= STEP_MATCH * max(step_size, dt, abs(current_time)):
+                return self._advance(stepper, current_time, ((None, None),), dt)
+        return self._do_step(current_time, step_size)
+
+    def _do_step(self, current_time: float, step_size: float) -> bool:
+        """doStep with every check and any step size or drive input."""
         if self._reinitialised:
             self.log(f"{self.instance_name}: doStep refused: {self._reinitialised}",
                      Fmi2Status.error)  # fmt: skip
@@ -420,12 +459,23 @@ class GearShaftStructure(Fmi2Slave):
         if count == 0:  # a remainder step: the time moves on, the state stays
             stepper.state = replace(stepper.state, time=stepper.state.time + step_size)
             return True
+        try:
+            targets = self._drive_targets(stepper, count)
+        except CosimError as err:
+            self.log(f"{self.instance_name}: step at t = {current_time:.9g} s: {err}",
+                     Fmi2Status.error)  # fmt: skip
+            return False
+        return self._advance(stepper, current_time, targets, dt)
+
+    def _advance(self, stepper, current_time: float, targets, dt: float) -> bool:
+        """Steps of ``dt`` to the drive ``targets`` (speed, torque) on the bearing inputs;
+        a failed step leaves the state where the first began."""
         # A step replaces the state and outputs, never changes them in place: the
         # objects themselves are the state to go back to (no copies on the hot path).
         start = (stepper.state, stepper.outputs, stepper.drive_state)
-        bearings = self._linearisation()
+        bearings = self._bearings
         try:
-            for speed, torque in self._drive_targets(stepper, count):
+            for speed, torque in targets:
                 stepper.step(bearings, dt=dt, speed=speed, torque=torque)
         except CosimError as err:
             stepper.set_state(start)  # the importer may retry from where the step began
@@ -439,7 +489,7 @@ class GearShaftStructure(Fmi2Slave):
     def _get_fmu_state(self) -> dict:
         return {
             "par": self._par,
-            "u": self._u.copy(),
+            "inputs": self._inputs.copy(),  # (field-major, as _FIELD_MAJOR)
             "set": self._set if self._set is self._all_set else self._set.copy(),
             "drive_in": self._drive_in,
             # (state, outputs and drive state are replaced by a step, never changed: kept
@@ -454,7 +504,7 @@ class GearShaftStructure(Fmi2Slave):
             self._par = state["par"]
             self._model = self._stepper = None
             self._ensure_model()
-        self._u = state["u"].copy()
+        self._inputs[:] = state["inputs"]  # (in place: the linearisation views it)
         self._set = state["set"] if state["set"] is self._all_set else state["set"].copy()
         self._drive_in = state.get("drive_in", {"speed_in": None, "torque_in": None})
         self._started_at = -1  # (Initialization Mode: the static state follows the inputs)
@@ -467,7 +517,5 @@ class GearShaftStructure(Fmi2Slave):
             stepper = self._stepper
             stepper.state, stepper.outputs, stepper.drive_state = state["stepper"]
 
-    get_real = get_real
-    set_real = set_real
     _fmu_state_to_bytes = staticmethod(state_to_bytes)
     _fmu_state_from_bytes = staticmethod(state_from_bytes)

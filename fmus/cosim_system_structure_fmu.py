@@ -42,6 +42,7 @@ The FMU bundles the ``cosim`` package in its resources and imports that copy.
 
 import sys
 from dataclasses import replace
+from operator import itemgetter
 from pathlib import Path
 
 # The slave's folder (the FMU's resources) holds the bootstrap and the bundled cosim.
@@ -59,11 +60,11 @@ from cosim.errors import CosimError  # noqa: E402
 from cosim.fmi.ports import (  # noqa: E402
     TABLE_FOLDER,
     Ports,
-    get_real,
-    set_real,
     state_from_bytes,
     state_to_bytes,
 )
+from cosim.fmi.ports import get_real as _ports_get_real  # noqa: E402
+from cosim.fmi.ports import set_real as _ports_set_real  # noqa: E402
 from cosim.fmi.system import BEARING_INPUT_FIELDS  # noqa: E402
 from cosim.fmi.system_file import (  # noqa: E402
     MOTION_FIELDS,
@@ -81,11 +82,19 @@ from cosim.physics.finite_bearing_table import add_table_folder  # noqa: E402
 from cosim.physics.shaft import dof  # noqa: E402
 from cosim.physics.structure import affine_arrays  # noqa: E402
 from cosim.physics.system.model import MixedBearings, _Affine  # noqa: E402
-from cosim.stepping import communication_sub_steps  # noqa: E402
+from cosim.stepping import STEP_MATCH, communication_sub_steps  # noqa: E402
 
 release(__file__, _ADDED)
 
 _MODELS: dict = {}  # (file text, parameters) -> SystemModel, shared by instances
+
+
+def _picker(indices: list[int]):
+    """``pick(values)``: the list of ``values[i]`` for i in ``indices``."""
+    if len(indices) == 1:
+        return lambda values: [values[indices[0]]]
+    get = itemgetter(*indices)
+    return lambda values: list(get(values))
 
 
 def _system_model(text: str, values: dict):
@@ -97,6 +106,19 @@ def _system_model(text: str, values: dict):
             _MODELS.pop(next(iter(_MODELS)))
         _MODELS[key] = SystemModel(with_parameters(read_system(text), values))
     return _MODELS[key]
+
+
+def _block_source(out, mounts: bool = True) -> list[float]:
+    """The step outputs' numbers flattened and joined, as the output block's order
+    (``SystemStructure._block_of``) picks from them; without the pedestals' motion
+    when not ``mounts`` (enough for the journal motion, mesh forces and TEs)."""
+    values = [
+        *out.position.ravel().tolist(), *out.velocity.ravel().tolist(),
+        *out.mesh_force.ravel().tolist(), *out.transmission_error.ravel().tolist(),
+    ]  # fmt: skip
+    if mounts:
+        values += [*out.mount_position.ravel().tolist(), *out.mount_velocity.ravel().tolist()]
+    return values
 
 
 class SystemStructure(Fmi2Slave):
@@ -125,17 +147,14 @@ class SystemStructure(Fmi2Slave):
         self._springs = [i for i in range(len(self._names)) if i not in self._film]
         nf, width = len(self._film), len(BEARING_INPUT_FIELDS)
         self._par = parameter_values(system)
-        self._u = np.zeros((nf, width))
-        self._set = np.zeros(self._u.shape, dtype=bool)
-        # _u and _set are replaced, not written, while a saved FMU state holds them
-        self._shared = False
-        self._plan = (None, None)  # the last store's flat indices and their index
+        self._bearings_of(system)  # the inputs' buffer and every bearing's linearisation
+        self._set = np.zeros(nf * width, dtype=bool)  # set by the importer (k * width + j)
+        self._all_set = np.ones(nf * width, dtype=bool)
+        self._all_set.flags.writeable = False
         self._model = None
         self._stepper = None
         self._wheel_rows = None
-        self._bearings = None  # every bearing's linearisation, refilled in place
         self._listed = (None, [])
-        self._block = None  # the output block's values (a buffer)
         self._drive_in = {"speed_in": None, "torque_in": None}  # None: the parameter's value
         ports = Ports(self)
         for name, kind, unit, desc in SYSTEM_PARAMETERS:
@@ -192,6 +211,25 @@ class SystemStructure(Fmi2Slave):
         block += [name for force, te, _ in self._meshes for name in (force, te)]
         block += [f"{m}_{f}" for m in self._mounts for f in MOTION_FIELDS]
         ports.output_block({n: i for i, n in enumerate(block)}, self._output_list)
+        # the block's values from the outputs' arrays flattened and joined (positions,
+        # velocities, mesh forces, TEs, pedestal positions, velocities; _block_source)
+        nm, nk = len(self._meshes), len(self._mounts)
+        mounts = 4 * nb + 2 * nm
+        order = [
+            k for b in range(nb) for k in (2 * b, 2 * b + 1, 2 * nb + 2 * b, 2 * nb + 2 * b + 1)
+        ]
+        order += [k for m in range(nm) for k in (4 * nb + m, 4 * nb + nm + m)]
+        order += [k for i in range(nk)
+                  for k in (mounts + 2 * i, mounts + 2 * i + 1,
+                            mounts + 2 * nk + 2 * i, mounts + 2 * nk + 2 * i + 1)]  # fmt: skip
+        self._block_of = _picker(order)
+        self._journals_of = _picker(order[: 4 * nb + 2 * nm])
+        # the master's calls, served without the general plans: setReal of every film
+        # bearing input in order, getReal of the journal motion, mesh forces and TEs
+        refs = {v.name: v.value_reference for v in self.vars.values()}
+        self._all_inputs = [refs[f"{self._names[b]}_{f}"] for b in self._film
+                            for f, _, _ in BEARING_INPUT_FIELDS]  # fmt: skip
+        self._journals = [refs[n] for n in block[: 4 * nb + 2 * nm]]
         self.ports = ports
 
     # -- variable access ---------------------------------------------------
@@ -207,9 +245,11 @@ class SystemStructure(Fmi2Slave):
         return setter
 
     def _in_getter(self, k, j):
+        place = int(self._place[k * len(BEARING_INPUT_FIELDS) + j])
+
         def getter():
             self._ensure_model()
-            return float(self._u[k, j])
+            return float(self._inputs[place])
 
         return getter
 
@@ -218,33 +258,34 @@ class SystemStructure(Fmi2Slave):
         return lambda value: self._store_inputs(flat, [value])
 
     def _store_inputs(self, flat_indices, values) -> None:
-        if flat_indices is not self._plan[0]:  # (a master sends the same ones each step)
-            idx = np.asarray(flat_indices)
-            n = self._u.size
-            whole = idx.shape == (n,) and np.array_equal(idx, np.arange(n))
-            self._plan = (flat_indices, slice(None) if whole else idx)
-        where = self._plan[1]
-        if self._shared:  # copy on write: a saved state keeps its own arrays
-            self._u, self._set, self._shared = self._u.copy(), self._set.copy(), False
-        self._u.reshape(-1)[where] = values
-        self._set.reshape(-1)[where] = True
+        """Store ``values`` at the film-bearing input indices k * width + j."""
+        idx = np.asarray(flat_indices)
+        self._inputs[self._place[idx]] = values
+        if self._set is not self._all_set:  # (once all are set, the shared all-true mask)
+            self._set[idx] = True
+            if self._set.all():
+                self._set = self._all_set
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        """fmi2SetReal. Every film-bearing input in order (the master's call each
+        coupling iteration): one store into the linearisation's buffer; else the ports'."""
+        if vrs.__class__ is list and vrs == self._all_inputs:
+            self._inputs[self._place] = values
+            self._set = self._all_set
+            return
+        _ports_set_real(self, vrs, values)
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        """fmi2GetReal. The journal motion, mesh forces and TEs in block order (the
+        master's read each step) straight from the step's outputs; else the ports'."""
+        if vrs.__class__ is list and vrs == self._journals and self._stepper is not None:
+            return self._journals_of(_block_source(self._stepper.outputs, False))
+        return _ports_get_real(self, vrs)
 
     def _output_list(self) -> list[float]:
         out = self._started().outputs
         if self._listed[0] is not out:
-            nb, nm, nk = len(self._names), len(self._meshes), len(self._mounts)
-            if self._block is None:
-                self._block = np.zeros(4 * nb + 2 * nm + 4 * nk)
-            block = self._block
-            motion = block[: 4 * nb].reshape(nb, 4)
-            motion[:, :2], motion[:, 2:] = out.position, out.velocity
-            end = 4 * nb + 2 * nm
-            block[4 * nb : end : 2] = out.mesh_force
-            block[4 * nb + 1 : end : 2] = out.transmission_error
-            if nk:
-                pedestals = block[end:].reshape(nk, 4)
-                pedestals[:, :2], pedestals[:, 2:] = out.mount_position, out.mount_velocity
-            self._listed = (out, block.tolist())
+            self._listed = (out, self._block_of(_block_source(out)))
         return self._listed[1]
 
     def _block_getter(self, i):
@@ -279,7 +320,8 @@ class SystemStructure(Fmi2Slave):
             except CosimError as err:
                 self.log(f"{self.instance_name}: {err}", Fmi2Status.error)
                 raise
-            self._u = np.where(self._set, self._u, self._static_inputs())
+            place = self._place
+            self._inputs[place] = np.where(self._set, self._inputs[place], self._static_inputs())
         return self._model
 
     def _static_inputs(self) -> np.ndarray:
@@ -291,13 +333,13 @@ class SystemStructure(Fmi2Slave):
         y = model.interface.T @ model.static.x
         q = np.array(y[model.map.bearing_block]).reshape(nb, 2)
         f, k, c = model.nonlinear_bearings.evaluate(q, np.zeros_like(q), 0.0)
-        out = np.zeros(self._u.shape)
+        out = np.zeros((len(self._film), len(BEARING_INPUT_FIELDS)))
         for i, b in enumerate(self._film):
             out[i, 0:2] = f[b]
             out[i, 2:6] = np.asarray(k[b]).ravel()
             out[i, 6:10] = np.asarray(c[b]).ravel()
             out[i, 10:12] = q[b]
-        return out
+        return out.reshape(-1)
 
     def _started(self):
         if self._stepper is None:
@@ -312,46 +354,59 @@ class SystemStructure(Fmi2Slave):
             self._stepper = stepper
         return self._stepper
 
-    def _linearisation(self) -> MixedBearings:
+    def _bearings_of(self, system) -> None:
         """All bearings as one affine group F = F_in − K (q − q_in) − C (v − v_in), the
         form the system stepper runs as one compiled step: the film bearings' rows
         from the inputs, the springs' from the file. One object, its arrays views of
-        one buffer refilled in place by one indexed copy of the inputs (the compiled
-        step's cached form refers to them)."""
-        if self._bearings is None:
-            model = self._ensure_model()
-            nb, width = len(self._names), len(BEARING_INPUT_FIELDS)
-            buffer = np.zeros(nb * width)
-            # F0 (nb, 2), K (nb, 2, 2), C (nb, 2, 2), q0 (nb, 2), v0 (nb, 2) in a row
-            starts = (0, 2 * nb, 6 * nb, 10 * nb, 12 * nb, 14 * nb)
-            shapes = ((nb, 2), (nb, 2, 2), (nb, 2, 2), (nb, 2), (nb, 2))
-            spans = zip(starts[:-1], starts[1:], shapes, strict=True)
-            arrays = tuple(buffer[a:b].reshape(shape) for a, b, shape in spans)
-            for b in self._springs:
-                arrays[1][b] = np.array(model.system.bearings[b].stiffness, float)
-                arrays[2][b] = np.array(model.system.bearings[b].damping, float)
-            # input (bearing k, field j) -> its place in the buffer: fields 0-1 F0,
-            # 2-5 K, 6-9 C (row by row), 10-11 q0, 12-13 v0
-            parts = (0, 2, 6, 10, 12, 14)
-            place = np.empty((len(self._film), width), dtype=np.int64)
-            for k, b in enumerate(self._film):
-                for part, (j0, j1) in enumerate(zip(parts[:-1], parts[1:], strict=True)):
-                    size = j1 - j0
-                    place[k, j0:j1] = starts[part] + size * b + np.arange(size)
-            self._places = (buffer, place.reshape(-1))
-            group = _Affine.__new__(_Affine)
-            group.arrays = affine_arrays(*arrays)
-            if not all(np.shares_memory(a, buffer) for a in group.arrays):
-                raise AssertionError("the affine arrays must be views of the buffer")
-            self._bearings = MixedBearings(nb, [(np.arange(nb), group)], self._names)
-        buffer, place = self._places
-        buffer[place] = self._u.reshape(-1)
+        one buffer, ``self._inputs``, that the inputs are stored into (the compiled
+        step's cached form refers to them; a saved FMU state holds a copy);
+        ``self._place``: the buffer index of each film-bearing input k * width + j."""
+        nb, width = len(self._names), len(BEARING_INPUT_FIELDS)
+        buffer = np.zeros(nb * width)
+        # F0 (nb, 2), K (nb, 2, 2), C (nb, 2, 2), q0 (nb, 2), v0 (nb, 2) in a row
+        starts = (0, 2 * nb, 6 * nb, 10 * nb, 12 * nb, 14 * nb)
+        shapes = ((nb, 2), (nb, 2, 2), (nb, 2, 2), (nb, 2), (nb, 2))
+        spans = zip(starts[:-1], starts[1:], shapes, strict=True)
+        arrays = tuple(buffer[a:b].reshape(shape) for a, b, shape in spans)
+        for b in self._springs:
+            arrays[1][b] = np.array(system.bearings[b].stiffness, float)
+            arrays[2][b] = np.array(system.bearings[b].damping, float)
+        # input (bearing k, field j) -> its place in the buffer: fields 0-1 F0,
+        # 2-5 K, 6-9 C (row by row), 10-11 q0, 12-13 v0
+        parts = (0, 2, 6, 10, 12, 14)
+        place = np.empty((len(self._film), width), dtype=np.int64)
+        for k, b in enumerate(self._film):
+            for part, (j0, j1) in enumerate(zip(parts[:-1], parts[1:], strict=True)):
+                size = j1 - j0
+                place[k, j0:j1] = starts[part] + size * b + np.arange(size)
+        self._inputs, self._place = buffer, place.reshape(-1)
+        group = _Affine.__new__(_Affine)
+        group.arrays = affine_arrays(*arrays)
+        if not all(np.shares_memory(a, buffer) for a in group.arrays):
+            raise AssertionError("the affine arrays must be views of the buffer")
+        self._bearings = MixedBearings(nb, [(np.arange(nb), group)], self._names)
+
+    def _linearisation(self) -> MixedBearings:
+        """The bearings the steps take (their arrays view the inputs' buffer)."""
         return self._bearings
 
     def exit_initialization_mode(self) -> None:
         self._started()
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        stepper = self._stepper
+        if (
+            stepper is not None
+            and abs(step_size - stepper.dt) <= STEP_MATCH * step_size
+            and self._drive_in["speed_in"] is None
+            and self._drive_in["torque_in"] is None
+        ):  # the master's step: one Newmark step of dt, no drive input (the general
+            # path's checks and sub-step rule give the same single step)
+            return self._advance(stepper, current_time, ((None, None),), stepper.dt)
+        return self._do_step(current_time, step_size)
+
+    def _do_step(self, current_time: float, step_size: float) -> bool:
+        """doStep with every check and any step size or drive input."""
         stepper = self._started()
         if not step_size >= 0.0:  # (NaN too)
             self.log(f"{self.instance_name}: doStep with step size {step_size!r} s: it must be "
@@ -361,13 +416,24 @@ class SystemStructure(Fmi2Slave):
         if count == 0:  # a remainder step: the time moves on, the state stays
             stepper.state = replace(stepper.state, time=stepper.state.time + step_size)
             return True
+        speed, torque = self._drive_in["speed_in"], self._drive_in["torque_in"]
+        try:
+            targets = sub_step_targets(stepper.drive_state, speed, torque, count)
+        except CosimError as err:
+            self.log(f"{self.instance_name}: step at t = {current_time:.9g} s: {err}",
+                     Fmi2Status.error)  # fmt: skip
+            return False
+        return self._advance(stepper, current_time, targets, dt)
+
+    def _advance(self, stepper, current_time: float, targets, dt: float) -> bool:
+        """Steps of ``dt`` to the drive ``targets`` (speed, torque) on the bearing inputs;
+        a failed step leaves the state where the first began."""
         # A step replaces the state and outputs, never changes them in place: the
         # objects themselves are the state to go back to (no copies on the hot path).
         start = (stepper.state, stepper.outputs, stepper.drive_state)
-        bearings = self._linearisation()
+        bearings = self._bearings
         try:
-            speed, torque = self._drive_in["speed_in"], self._drive_in["torque_in"]
-            for w, tau in sub_step_targets(stepper.drive_state, speed, torque, count):
+            for w, tau in targets:
                 stepper.step(bearings, dt=dt, speed=w, torque=tau)
         except (CosimError, np.linalg.LinAlgError) as err:
             stepper.set_state(start)
@@ -379,11 +445,10 @@ class SystemStructure(Fmi2Slave):
     # -- FMU state ----------------------------------------------------------
 
     def _get_fmu_state(self) -> dict:
-        self._shared = True  # (the state keeps _u and _set: the next store copies them)
         return {
             "par": self._par,
-            "u": self._u,
-            "set": self._set,
+            "inputs": self._inputs.copy(),  # (the buffer: film inputs at self._place)
+            "set": self._set if self._set is self._all_set else self._set.copy(),
             "drive_in": self._drive_in,
             # (state, outputs and drive state are replaced by a step, never changed: kept
             # as they are, no copies on the hot path)
@@ -397,7 +462,8 @@ class SystemStructure(Fmi2Slave):
             self._par = state["par"]
             self._model = self._stepper = None
             self._ensure_model()
-        self._u, self._set, self._shared = state["u"], state["set"], True
+        self._inputs[:] = state["inputs"]  # (in place: the linearisation views it)
+        self._set = state["set"] if state["set"] is self._all_set else state["set"].copy()
         self._drive_in = state.get("drive_in", {"speed_in": None, "torque_in": None})
         if state["stepper"] is None:
             self._stepper = None
@@ -406,7 +472,5 @@ class SystemStructure(Fmi2Slave):
             stepper = self._stepper
             stepper.state, stepper.outputs, stepper.drive_state = state["stepper"]
 
-    get_real = get_real
-    set_real = set_real
     _fmu_state_to_bytes = staticmethod(state_to_bytes)
     _fmu_state_from_bytes = staticmethod(state_from_bytes)

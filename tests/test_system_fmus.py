@@ -285,8 +285,8 @@ def test_the_structure_fmu_gives_each_film_bearing_its_inputs_and_each_spring_it
     )
     s = _in_process_structure(tmp_path)
     assert s._film == [0, 2, 3, 4]
-    values = np.arange(1.0, 1.0 + s._u.size)  # every input its own value
     ins = sorted(s.ports.array_indices, key=s.ports.array_indices.get)
+    values = np.arange(1.0, 1.0 + len(ins))  # every input its own value
     s.set_real(ins, values.tolist())
     force, stiffness, damping, position, velocity = s._linearisation().groups[0][1].arrays
     rows = values.reshape(4, 14)
