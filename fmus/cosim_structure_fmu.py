@@ -97,6 +97,7 @@ from cosim.fmi.system import (  # noqa: E402
     BEARING_OUTPUT_FIELDS,
     STRUCTURE_OUTPUTS,
     STRUCTURE_PARAMETERS,
+    ValuePacker,
     gear_shaft_model,
     parameter_values,
     static_bearing_inputs,
@@ -171,6 +172,7 @@ class GearShaftStructure(Fmi2Slave):
         # written in place, whose views are the linearisation every step takes (the
         # compiled step's arrays as they are); a saved FMU state holds a copy.
         self._inputs = np.zeros(N_BEARINGS * _WIDTH)
+        self._staged = ValuePacker(N_BEARINGS * _WIDTH)  # (the master's setReal, as sent)
         self._bearings = field_major_linearisation(self._inputs, N_BEARINGS)
         self._set = np.zeros(self._inputs.shape, dtype=bool)  # set by the importer (same order)
         self._all_set = np.ones(self._inputs.shape, dtype=bool)
@@ -284,7 +286,7 @@ class GearShaftStructure(Fmi2Slave):
         """fmi2SetReal. Every bearing input in order (the master's call each coupling
         iteration): one store into the field-major buffer; anything else: the ports'."""
         if vrs.__class__ is list and vrs == self._all_inputs:
-            self._inputs[_SLOT] = values
+            self._inputs[_SLOT] = self._staged(values)
             self._inputs_version += 1
             self._set = self._all_set
             return

@@ -65,7 +65,7 @@ from cosim.fmi.ports import (  # noqa: E402
 )
 from cosim.fmi.ports import get_real as _ports_get_real  # noqa: E402
 from cosim.fmi.ports import set_real as _ports_set_real  # noqa: E402
-from cosim.fmi.system import BEARING_INPUT_FIELDS  # noqa: E402
+from cosim.fmi.system import BEARING_INPUT_FIELDS, ValuePacker  # noqa: E402
 from cosim.fmi.system_file import (  # noqa: E402
     MOTION_FIELDS,
     SYSTEM_PARAMETERS,
@@ -270,7 +270,7 @@ class SystemStructure(Fmi2Slave):
         """fmi2SetReal. Every film-bearing input in order (the master's call each
         coupling iteration): one store into the linearisation's buffer; else the ports'."""
         if vrs.__class__ is list and vrs == self._all_inputs:
-            self._inputs[self._place] = values
+            self._inputs[self._place] = self._staged(values)
             self._set = self._all_set
             return
         _ports_set_real(self, vrs, values)
@@ -380,6 +380,7 @@ class SystemStructure(Fmi2Slave):
                 size = j1 - j0
                 place[k, j0:j1] = starts[part] + size * b + np.arange(size)
         self._inputs, self._place = buffer, place.reshape(-1)
+        self._staged = ValuePacker(len(self._place))  # (the master's setReal, as sent)
         group = _Affine.__new__(_Affine)
         group.arrays = affine_arrays(*arrays)
         if not all(np.shares_memory(a, buffer) for a in group.arrays):

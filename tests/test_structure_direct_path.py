@@ -8,6 +8,7 @@ of two Newmark steps. The slaves run in this process with the tests' cosim."""
 from __future__ import annotations
 
 import importlib.util
+import math
 import shutil
 import sys
 from pathlib import Path
@@ -103,3 +104,15 @@ def test_one_communication_step_of_two_newmark_steps_is_two_single_steps(kind, t
     assert double.do_step(0.0, 2 * dt)
     assert single.get_real(journals) == double.get_real(journals)
     assert single.get_real(_reals(single)) == double.get_real(_reals(double))
+
+
+def test_value_packer_gives_numpys_conversion_and_leaves_anything_else_to_numpy():
+    """The packed array equals numpy's conversion bit for bit (signed zero, NaN, inf,
+    subnormals, ints, numpy scalars); another count or a non-number comes back as given."""
+    from cosim.fmi.system import ValuePacker
+
+    pack = ValuePacker(6)
+    values = [-0.0, math.nan, -math.inf, 5e-324, 3, np.float32(0.1)]
+    assert pack(values).tobytes() == np.array(values, dtype=float).tobytes()
+    for other in ([1.0] * 5, [1.0] * 7, [1.0] * 5 + ["1.0"], 3.0):
+        assert pack(other) is other

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import math
+import struct
 from dataclasses import replace
 
 import numpy as np
@@ -199,12 +200,37 @@ STRUCTURE_OUTPUTS = (
 )  # fmt: skip
 
 
+class ValuePacker:
+    """``pack(values)``: a float64 array of ``values`` (a sequence of n numbers, as a
+    setReal hands them over) packed into one buffer that the next call overwrites —
+    about half the time of numpy's conversion of a list of 56. Anything the packing
+    refuses (another count, a value that is not a number) comes back as it is, for
+    numpy's conversion to take (or reject) as before.
+
+    Args:
+        n: the number of values.
+    """
+
+    def __init__(self, n: int) -> None:
+        self.array = np.zeros(n)
+        self._bytes = memoryview(self.array).cast("B")
+        self._pack = struct.Struct(f"{n}d").pack_into
+
+    def __call__(self, values):
+        try:
+            self._pack(self._bytes, 0, *values)
+        except (struct.error, TypeError):
+            return values
+        return self.array
+
+
 __all__ = [
     "BEARING_INPUT_FIELDS",
     "FILM_MODEL_CODES",
     "BEARING_OUTPUT_FIELDS",
     "STRUCTURE_OUTPUTS",
     "STRUCTURE_PARAMETERS",
+    "ValuePacker",
     "gear_shaft_model",
     "parameter_values",
     "static_bearing_inputs",
