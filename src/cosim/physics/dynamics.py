@@ -80,10 +80,17 @@ class BearingLinearisation:
         """(BEARINGS_AFFINE, affine arrays) for a compiled step: the five arrays as they
         are when :func:`field_major_linearisation` made them (and they are still these
         objects), else converted."""
-        given = (self.force, self.stiffness, self.damping, self.position, self.velocity)
         kept = self.__dict__.get("_kernel")
-        if kept is not None and all(a is b for a, b in zip(kept, given, strict=True)):
+        if (
+            kept is not None
+            and kept[0] is self.force
+            and kept[1] is self.stiffness
+            and kept[2] is self.damping
+            and kept[3] is self.position
+            and kept[4] is self.velocity
+        ):  # (spelled out: a generator over the five costs more than the check)
             return BEARINGS_AFFINE, kept
+        given = (self.force, self.stiffness, self.damping, self.position, self.velocity)
         return BEARINGS_AFFINE, affine_arrays(*given)
 
     def evaluate(self, q: np.ndarray, qdot: np.ndarray, t: float):
