@@ -477,11 +477,12 @@ def test_update_convergence_predicts_each_bearings_residual_quadratic_in_its_upd
         assert conv.below(moved(tiny), u, scales) == ALL
         conv.unconfirmed()
     assert conv.below(moved(tiny), u, scales) == NONE  # ...then both must be evaluated
-    conv.table[0, 2] = 0  # (bearing 0 as if just evaluated)
+    assert list(conv.since_evaluated()) == [7, 7]
+    conv.table[0, 2] = conv._step  # (bearing 0 as if evaluated at that update)
     # bearing 1 evaluated alone: it may be skipped again, bearing 0 counts one step more
     assert conv.below(moved(tiny), u, scales) == SOME and list(conv.mask) == [True, False]
     conv.observe(curvature * tiny**2, evaluated_all=False)
-    assert conv.table[0, 2] == 1 and conv.table[1, 2] == 0
+    assert list(conv.since_evaluated()) == [1, 0]
     assert first(tiny, curvature * tiny**2) == ALL  # (observed as all evaluated)
     assert conv.below(moved(tiny * 1.05), u, scales) == NONE  # M_b d² just above 0.1 tol
     assert conv.below(moved(np.array([np.nan, tiny[1]])), u, scales) == SOME

@@ -155,16 +155,20 @@ class QuadraticConvergence:
         return max(self._ratios) * x**2 <= self.safety * self.tolerance
 
 
-#: columns of UpdateConvergence's table, one row per bearing (then the ring of ratios)
-_CURVATURE, _COUNT, _SKIPPED, _CURSOR, _RING = 0, 1, 2, 3, 4
+#: columns of UpdateConvergence's table, one row per bearing (then the ring of ratios);
+#: _EVALUATED: the count of first updates when the bearing was last evaluated
+_CURVATURE, _COUNT, _EVALUATED, _CURSOR, _RING = 0, 1, 2, 3, 4
 
 
 @njit
-def _first_updates(u_out, u, scales, table, limit, minimum, max_skipped, updates, below) -> int:
+def _first_updates(
+    u_out, u, scales, table, step, limit, minimum, max_skipped, updates, below
+) -> int:
     """Per bearing b (row of u, u_out (n, w), scales (n·w,)): its update d_b = max_i
-    |u_out − u|_i / scale_i and whether table[b]'s curvature · d_b² ≤ limit with
-    ``minimum`` ratios seen and fewer than ``max_skipped`` steps unconfirmed (compiled).
-    Returns 2 if every bearing is below, 1 if some, 0 if none."""
+    |u_out − u|_i / scales_i and whether table[b]'s curvature · d_b² ≤ limit with
+    ``minimum`` ratios seen and fewer than ``max_skipped`` first updates since its last
+    evaluation (this one: ``step``) (compiled). Returns 2 if every bearing is below,
+    1 if some, 0 if none."""
     n, w = u.shape
     count = 0
     for b in range(n):
@@ -177,7 +181,7 @@ def _first_updates(u_out, u, scales, table, limit, minimum, max_skipped, updates
                     break
         updates[b] = d
         row = table[b]
-        seen = row[_COUNT] >= minimum and row[_SKIPPED] < max_skipped
+        seen = row[_COUNT] >= minimum and step - row[_EVALUATED] < max_skipped
         ok = seen and row[_CURVATURE] * d * d <= limit
         below[b] = ok  # (a NaN update: False)
         count += ok
@@ -185,17 +189,16 @@ def _first_updates(u_out, u, scales, table, limit, minimum, max_skipped, updates
 
 
 @njit
-def _observe(table, updates, residuals, below, floor) -> None:
-    """Per bearing b evaluated (not ``below``): store r_b / d_b² (d_b > 0, r_b > floor)
-    in its ring, refresh its largest ratio, reset its unconfirmed count; the others count
-    one more step unconfirmed (compiled)."""
+def _observe(table, step, updates, residuals, below, floor) -> None:
+    """Per bearing b evaluated (not ``below``) at first update ``step``: store r_b / d_b²
+    (d_b > 0, r_b > floor) in its ring, refresh its largest ratio, note the step
+    (compiled)."""
     memory = table.shape[1] - _RING
     for b in range(table.shape[0]):
         row = table[b]
         if below[b]:
-            row[_SKIPPED] += 1
             continue
-        row[_SKIPPED] = 0
+        row[_EVALUATED] = step
         d, r = updates[b], residuals[b]
         if d > 0.0 and r > floor:
             cursor = int(row[_CURSOR])
@@ -246,6 +249,7 @@ class UpdateConvergence:
 
     def _size(self, n: int) -> None:
         self.table = np.zeros((n, _RING + self.memory))  # per bearing: see _CURVATURE...
+        self._step = 0  # first updates observed or accepted (the count _EVALUATED notes)
         self.updates = np.zeros(n)  # d_b of the last :meth:`below`
         self.mask = np.zeros(n, dtype=np.bool_)  # its answer per bearing
 
@@ -257,8 +261,8 @@ class UpdateConvergence:
         if u.shape[0] != self.table.shape[0]:
             self._size(u.shape[0])
         return _first_updates(
-            u_out, u, scales, self.table, self.safety * self.tolerance, self._minimum,
-            self.confirm_every - 1, self.updates, self.mask,
+            u_out, u, scales, self.table, self._step + 1, self.safety * self.tolerance,
+            self._minimum, self.confirm_every, self.updates, self.mask,
         )  # fmt: skip
 
     def observe(self, residuals: np.ndarray, evaluated_all: bool = True) -> None:
@@ -269,11 +273,17 @@ class UpdateConvergence:
         of the curvature and are not kept."""
         if evaluated_all:
             self.mask[:] = False
-        _observe(self.table, self.updates, residuals, self.mask, 1e-6 * self.tolerance)
+        self._step += 1
+        _observe(self.table, self._step, self.updates, residuals, self.mask, 1e-6 * self.tolerance)
+
+    def since_evaluated(self) -> np.ndarray:
+        """Per bearing, the steps (first updates observed or accepted) since it was
+        last evaluated (0: at the last one)."""
+        return self._step - self.table[:, _EVALUATED]
 
     def unconfirmed(self) -> None:
-        """The step was accepted with no evaluation: one more step unconfirmed for every bearing."""
-        self.table[:, _SKIPPED] += 1
+        """The step was accepted with no evaluation: every bearing one more step unconfirmed."""
+        self._step += 1
 
 
 class Predictor:

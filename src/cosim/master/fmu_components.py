@@ -34,6 +34,7 @@ from cosim.errors import ComponentFailure, CosimError, InputError
 from cosim.io.archive import safe_extract
 from cosim.io.ssp import read_fmu_description
 from cosim.master.components import EVALUATION_FIELDS
+from cosim.physics._jit import njit
 
 N_BEARINGS = 4
 LOG_KEPT = 8  # an FMU's last log messages kept for the error of a failing call
@@ -59,6 +60,15 @@ try:
     from fmpy.logging import addLoggerProxy as _add_logger_proxy
 except (ImportError, OSError, AttributeError):  # pragma: no cover - fmpy built without it
     _add_logger_proxy = None
+
+
+@njit
+def _finite(values) -> bool:
+    """Every value of the 1-D array finite (compiled)."""
+    for v in values:
+        if not math.isfinite(v):
+            return False
+    return True
 
 
 def _checked_buffer(buffer: np.ndarray, n: int) -> np.ndarray:
@@ -395,7 +405,7 @@ class StructureComponent:
     def _read(self) -> np.ndarray:
         if self._outputs is None:
             out = self._receive()
-            if not math.isfinite(out @ out):  # NaN / Inf propagate; m, m/s, N do not overflow
+            if not _finite(out):
                 raise CosimError(f"FMU {self.instance.name} returned non-finite journal motion")
             self._outputs = out
         return self._outputs

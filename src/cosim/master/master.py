@@ -235,7 +235,9 @@ class CoSimulation:
         for b in which:
             bound[b]()
         out = evals.copy()
-        out[which] = self._eval_rows[which]
+        rows = self._eval_rows
+        for b in which:
+            out[b] = rows[b]
         self.stats.bearing_calls += len(which)
         self.stats.time_bearings += time.perf_counter() - t0
         _check_finite(self.bearings, out, u)
@@ -280,7 +282,8 @@ class CoSimulation:
         """
         if which is not None:
             point = u.copy()
-            point[which] = u_next[which]
+            for b in which:  # (a few rows: cheaper than a fancy index)
+                point[b] = u_next[b]
             try:
                 return point, self._evaluate_some(point, which, evals), False
             except (NonFiniteOutput, BearingContactError):
