@@ -120,18 +120,14 @@ def test_summary_reports_coupling_statistics(runs):
     assert s["rejected_steps"] == 0  # the paper's case needs no cut step
     # 4 bearings per evaluation round: the predictor round, then one after every
     # structure step except those accepted on Newton's quadratic prediction (from the
-    # last residual, or, for the first update, from the update itself: every bearing
-    # is evaluated at least once in eight steps); after a first update, the bearings
-    # whose own residual is predicted far below tolerance are left out
+    # last residual, or, for the first update, from the update itself: at most seven
+    # steps in eight)
     assert s["bearing_evaluations_per_step"] >= 4 * (1 + 1 / 8)
     assert 0 < s["quadratic_accepts_per_step"] < 1
     assert 0 <= s["update_accepts_per_step"] <= 7 / 8
-    assert 0 < s["partial_confirms_per_step"] < 1  # the gear shaft's journals, mostly
-    skipped = s["bearing_evaluations_skipped_per_step"]
-    assert s["partial_confirms_per_step"] <= skipped <= 3 * s["partial_confirms_per_step"]
     accepted = s["quadratic_accepts_per_step"] + s["update_accepts_per_step"]
     assert s["bearing_evaluations_per_step"] == pytest.approx(
-        4 * (1 + s["structure_steps_per_step"] - accepted) - skipped, rel=1e-9
+        4 * (1 + s["structure_steps_per_step"] - accepted), rel=1e-9
     )
     assert s["initial_force_mismatch"] < 1e-9  # the FMUs start in the coupled equilibrium
 

@@ -442,60 +442,30 @@ def test_a_step_retried_after_a_bearing_failure_starts_from_the_same_time(model)
     assert master.stats.rejected_steps == 1 and not structure.armed
 
 
-def test_update_convergence_predicts_each_bearings_residual_quadratic_in_its_update():
-    """r_b = M_b d_b² observed (M = 50 for bearing 0, 5000 for bearing 1): an update whose
-    predicted residual M_b d_b² is below a tenth of the tolerance goes unconfirmed, one
-    above does not, bearing by bearing; a bearing is never left unconfirmed more than
-    seven steps in a row, and not before eight observations of its own."""
+def test_update_convergence_predicts_the_residual_quadratic_in_the_update():
+    """r = M d² observed (M = 50): an update whose predicted residual M d² is below a
+    tenth of the tolerance goes unconfirmed, one above does not; never more than seven
+    steps in a row, and not before eight observations."""
     tol = 1e-9
     conv = UpdateConvergence(tol)
-    ALL, SOME, NONE = UpdateConvergence.ALL, UpdateConvergence.SOME, UpdateConvergence.NONE
-    curvature = np.array([50.0, 5000.0])
-    scales = np.array([1.0, 2.0, 4.0, 8.0] * 2)  # (the interface criterion's)
-    u = np.zeros((2, 4))
-
-    def moved(d):  # an update of d_b (scaled) along bearing b's y, the largest component
-        return u + np.outer(d, [0.0, 2.0, 0.0, 0.0])
-
-    def first(d, residuals, evaluated_all=True):
-        answer = conv.below(moved(d), u, scales)
-        np.testing.assert_allclose(conv.updates, d, rtol=1e-15)
-        conv.observe(residuals, evaluated_all)
-        return answer
-
-    big = np.array([1e-5, 1e-5])
     for _ in range(7):
-        first(big, curvature * big**2)
-    small = np.sqrt(0.1 * tol / 50) * 0.99  # M_0 d² just below 0.1 tol
-    d = np.array([small, small])
-    assert conv.below(moved(d), u, scales) == NONE  # seven observations: not yet
-    first(big, curvature * big**2)
-    assert conv.below(moved(d), u, scales) == SOME
-    assert list(conv.mask) == [True, False]  # bearing 1: M_1 d² = 100 x bigger
-    tiny = np.array([small, small / 10 * 0.99])  # bearing 1 just below too
-    for _ in range(7):  # seven steps accepted with no evaluation...
-        assert conv.below(moved(tiny), u, scales) == ALL
-        conv.unconfirmed()
-    assert conv.below(moved(tiny), u, scales) == NONE  # ...then both must be evaluated
-    assert list(conv.since_evaluated()) == [7, 7]
-    conv.table[0, 2] = conv._step  # (bearing 0 as if evaluated at that update)
-    # bearing 1 evaluated alone: it may be skipped again, bearing 0 counts one step more
-    assert conv.below(moved(tiny), u, scales) == SOME and list(conv.mask) == [True, False]
-    conv.observe(curvature * tiny**2, evaluated_all=False)
-    assert list(conv.since_evaluated()) == [1, 0]
-    assert first(tiny, curvature * tiny**2) == ALL  # (observed as all evaluated)
-    assert conv.below(moved(tiny * 1.05), u, scales) == NONE  # M_b d² just above 0.1 tol
-    assert conv.below(moved(np.array([np.nan, tiny[1]])), u, scales) == SOME
-    assert not conv.mask[0]  # a non-finite update is never accepted
-    # a larger curvature seen once governs the memory of that bearing only
-    first(big, np.array([500.0, 5000.0]) * big**2)
-    assert conv.below(moved(tiny), u, scales) == SOME and list(conv.mask) == [False, True]
+        conv.observe(1e-5, 50 * 1e-10)
+    small = np.sqrt(0.1 * tol / 50) * 0.99  # M d² just below 0.1 tol
+    assert not conv.below(small)  # seven observations: not yet
+    conv.observe(1e-5, 50 * 1e-10)
+    assert [conv.below(small) for _ in range(8)] == [True] * 7 + [False]
+    conv.observe(small, 50 * small**2)  # the confirmed step
+    assert conv.below(small)
+    assert not conv.below(small * 1.02)  # M d² just above 0.1 tol
+    assert not conv.below(float("nan"))  # (a non-finite update is never accepted)
+    # a larger curvature seen once governs the memory
+    conv.observe(1e-5, 500 * 1e-10)
+    assert not conv.below(small)
     # residuals at rounding level are not observations
     fresh = UpdateConvergence(tol)
     for _ in range(8):
-        fresh.below(moved(big), u, scales)
-        fresh.observe(np.array([1e-16, 1e-16]))
-    assert fresh.below(moved(np.array([1e-12, 1e-12])), u, scales) == NONE
+        fresh.observe(1e-5, 1e-16)
+    assert not fresh.below(1e-12)
 
 
 def test_scaled_criterion_measures_the_largest_scaled_change_and_refuses_other_sizes():

@@ -155,135 +155,48 @@ class QuadraticConvergence:
         return max(self._ratios) * x**2 <= self.safety * self.tolerance
 
 
-#: columns of UpdateConvergence's table, one row per bearing (then the ring of ratios);
-#: _EVALUATED: the count of first updates when the bearing was last evaluated
-_CURVATURE, _COUNT, _EVALUATED, _CURSOR, _RING = 0, 1, 2, 3, 4
-
-
-@njit
-def _first_updates(
-    u_out, u, scales, table, step, limit, minimum, max_skipped, updates, below
-) -> int:
-    """Per bearing b (row of u, u_out (n, w), scales (n·w,)): its update d_b = max_i
-    |u_out − u|_i / scales_i and whether table[b]'s curvature · d_b² ≤ limit with
-    ``minimum`` ratios seen and fewer than ``max_skipped`` first updates since its last
-    evaluation (this one: ``step``) (compiled). Returns 2 if every bearing is below,
-    1 if some, 0 if none."""
-    n, w = u.shape
-    count = 0
-    for b in range(n):
-        d = -math.inf
-        for j in range(w):
-            r = abs(u_out[b, j] - u[b, j]) / scales[b * w + j]
-            if r > d or r != r:
-                d = r
-                if r != r:
-                    break
-        updates[b] = d
-        row = table[b]
-        seen = row[_COUNT] >= minimum and step - row[_EVALUATED] < max_skipped
-        ok = seen and row[_CURVATURE] * d * d <= limit
-        below[b] = ok  # (a NaN update: False)
-        count += ok
-    return 2 if count == n else (1 if count > 0 else 0)
-
-
-@njit
-def _observe(table, step, updates, residuals, below, floor) -> None:
-    """Per bearing b evaluated (not ``below``) at first update ``step``: store r_b / d_b²
-    (d_b > 0, r_b > floor) in its ring, refresh its largest ratio, note the step
-    (compiled)."""
-    memory = table.shape[1] - _RING
-    for b in range(table.shape[0]):
-        row = table[b]
-        if below[b]:
-            continue
-        row[_EVALUATED] = step
-        d, r = updates[b], residuals[b]
-        if d > 0.0 and r > floor:
-            cursor = int(row[_CURSOR])
-            row[_RING + cursor] = r / (d * d)
-            row[_CURSOR] = (cursor + 1) % memory
-            if row[_COUNT] < memory:
-                row[_COUNT] += 1
-            largest = 0.0
-            for i in range(int(row[_COUNT])):
-                if row[_RING + i] > largest:
-                    largest = row[_RING + i]
-            row[_CURVATURE] = largest
-
-
-class UpdateConvergence:
-    """Predicts each bearing's residual after a step's first Newton update from its own
-    update, r_b ≈ M_b d_b², to skip the evaluations that would confirm it.
+class UpdateConvergence(QuadraticConvergence):
+    """Predicts the residual after a step's first Newton update from the update itself,
+    r ≈ M d², to skip the evaluation that would confirm it.
 
     The structure, given the bearings' exact tangents at the predicted motion, answers
-    with the Newton update; bearing b's force there misses its linearisation by about
-    ½ F_b'' d_b² — a residual quadratic in that bearing's own update d_b (its journal's
-    change, measured as the interface criterion measures a change: positions / C,
-    velocities / (C max(|ω|, 2/h))); a bearing's residual depends on its own journal's
-    motion only. Keeps per bearing the largest ratio r_b / d_b² of its last ``memory``
-    confirmed evaluations; :meth:`below` says, per bearing, whether that ratio times
-    d_b² is below ``safety`` · tolerance. The master evaluates only the bearings that
-    are not (all below: the step is accepted with no evaluation). A bearing is
-    evaluated at least once in ``confirm_every`` steps whatever the prediction (its
-    ratios stay fresh). On the paper case the gear shaft's journals (bearings 3, 4)
-    move a thousandth as far off the prediction as the pinion's during the start-up
-    transient, so most confirmations there evaluate bearings 1 and 2 only.
+    with the Newton update; the bearing force there misses its linearisation by about
+    ½ F'' d² — a residual quadratic in the update d (measured as the interface
+    criterion measures a change: positions / C, velocities / (C max(|ω|, 2/h))).
+    Keeps the largest ratio r / d² seen over the last ``memory`` confirmed steps;
+    ``below(d)`` says whether that ratio times d² is below ``safety`` · tolerance.
+    After ``confirm_every`` − 1 steps accepted so, the next is confirmed whatever the
+    prediction (the ratios stay fresh). With the excitation-period predictor the paper
+    case skips 43 % of its confirming evaluations over 256 periods (most of them once
+    its start-up transient has died out); the largest residual of a skipped step,
+    each re-evaluated afterwards, was 0.06 of the tolerance.
 
     Args:
         tolerance: the criterion's tolerance; safety: margin (< 1); memory: ratios
-            kept per bearing; confirm_every: every bearing is evaluated at least once in
-            this many steps.
+            kept; confirm_every: at least every this many steps one is confirmed.
     """
-
-    NONE, SOME, ALL = 0, 1, 2  # what :meth:`below` returns
 
     def __init__(
         self, tolerance: float, safety: float = 0.1, memory: int = 32, confirm_every: int = 8
     ) -> None:
-        self.tolerance, self.safety = tolerance, safety
-        self.memory, self.confirm_every = memory, confirm_every
-        self._minimum = max(4, memory // 4)  # observations before predicting
-        self._size(0)
+        super().__init__(tolerance, safety, memory)
+        self.confirm_every = confirm_every
+        self._skipped = 0  # steps accepted unconfirmed since the last confirmed one
 
-    def _size(self, n: int) -> None:
-        self.table = np.zeros((n, _RING + self.memory))  # per bearing: see _CURVATURE...
-        self._step = 0  # first updates observed or accepted (the count _EVALUATED notes)
-        self.updates = np.zeros(n)  # d_b of the last :meth:`below`
-        self.mask = np.zeros(n, dtype=np.bool_)  # its answer per bearing
+    def observe(self, update: float, residual: float) -> None:
+        """A confirmed first update (d) and the residual (r) measured after it."""
+        self._skipped = 0
+        # (residuals near rounding, 1e-6 of the tolerance, say nothing of the curvature)
+        if update > 0.0 and residual > 1e-6 * self.tolerance:
+            self._ratios.append(residual / update**2)
 
-    def below(self, u_out: np.ndarray, u: np.ndarray, scales: np.ndarray) -> int:
-        """Each bearing's first update d_b = max |u_out − u| / scales over its row (u,
-        u_out: (n, 4); scales (4n,): those of the interface criterion), kept in
-        :attr:`updates`, and whether its residual after it is predicted below safety ·
-        tolerance so that it may go unconfirmed (:attr:`mask`). Returns ALL, SOME or NONE."""
-        if u.shape[0] != self.table.shape[0]:
-            self._size(u.shape[0])
-        return _first_updates(
-            u_out, u, scales, self.table, self._step + 1, self.safety * self.tolerance,
-            self._minimum, self.confirm_every, self.updates, self.mask,
-        )  # fmt: skip
-
-    def observe(self, residuals: np.ndarray, evaluated_all: bool = True) -> None:
-        """The residuals r_b measured after the updates of the last :meth:`below`, of every
-        bearing (``evaluated_all``) or of those not below only; the others count one more
-        step unconfirmed (as every bearing of a step accepted with no evaluation does,
-        :meth:`unconfirmed`). Residuals near rounding (1e-6 of the tolerance) say nothing
-        of the curvature and are not kept."""
-        if evaluated_all:
-            self.mask[:] = False
-        self._step += 1
-        _observe(self.table, self._step, self.updates, residuals, self.mask, 1e-6 * self.tolerance)
-
-    def since_evaluated(self) -> np.ndarray:
-        """Per bearing, the steps (first updates observed or accepted) since it was
-        last evaluated (0: at the last one)."""
-        return self._step - self.table[:, _EVALUATED]
-
-    def unconfirmed(self) -> None:
-        """The step was accepted with no evaluation: every bearing one more step unconfirmed."""
-        self._step += 1
+    def below(self, update: float) -> bool:
+        """Whether the residual after the update d is predicted below safety · tolerance
+        (and this step may go unconfirmed); counts the step as skipped if so."""
+        if self._skipped >= self.confirm_every - 1 or not self._predicted_below(update):
+            return False
+        self._skipped += 1
+        return True
 
 
 class Predictor:

@@ -91,8 +91,6 @@ class MasterStatistics:
     rejected_steps: int = 0
     quadratic_accepts: int = 0
     update_accepts: int = 0
-    partial_confirms: int = 0
-    evaluations_skipped: int = 0
     tangent_refreshes: int = 0
     bearing_calls: int = 0
     structure_calls: int = 0
@@ -110,8 +108,6 @@ class MasterStatistics:
             "rejected_steps": self.rejected_steps,
             "quadratic_accepts_per_step": self.quadratic_accepts / steps,
             "update_accepts_per_step": self.update_accepts / steps,
-            "partial_confirms_per_step": self.partial_confirms / steps,
-            "bearing_evaluations_skipped_per_step": self.evaluations_skipped / steps,
             "tangent_refreshes_per_step": self.tangent_refreshes / steps,
             "bearing_evaluations_per_step": self.bearing_calls / steps,
             "structure_steps_per_step": self.structure_calls / steps,
@@ -226,23 +222,6 @@ class CoSimulation:
         _check_finite(self.bearings, evals, u)
         return evals
 
-    def _evaluate_some(self, u: np.ndarray, which: np.ndarray, evals: np.ndarray) -> np.ndarray:
-        """The bearings ``which`` (indices) at their rows of u; the other rows of the
-        evaluations are those of ``evals`` (a new array)."""
-        t0 = time.perf_counter()
-        self._u_rows[:] = u
-        bound = self._bound
-        for b in which:
-            bound[b]()
-        out = evals.copy()
-        rows = self._eval_rows
-        for b in which:
-            out[b] = rows[b]
-        self.stats.bearing_calls += len(which)
-        self.stats.time_bearings += time.perf_counter() - t0
-        _check_finite(self.bearings, out, u)
-        return out
-
     def _structure_step(self, saved, t, h, evals, u, restore: bool) -> np.ndarray:
         if not self.coupling.uses_tangents:
             evals = evals.copy()
@@ -269,33 +248,22 @@ class CoSimulation:
             self._criteria[h] = ScaledCriterion(scales, self.tolerance)
         return self._criteria[h]
 
-    def _evaluate_toward(self, u: np.ndarray, u_next: np.ndarray, which=None, evals=None):
+    def _evaluate_toward(self, u: np.ndarray, u_next: np.ndarray):
         """Evaluate the bearings at u_next; where one cannot (outside its model:
         NaN, or a journal at the wall) shorten the update u → u_next and retry.
 
         An accelerated or Newton iterate may overshoot the wall where a film
         model is undefined; a linear bearing has no wall and is never cut.
-        ``which`` (indices; None: all): only those bearings move to u_next and are
-        evaluated, the others stay at their rows of u with their rows of ``evals``
-        (the evaluations at u); an update that must be cut evaluates them all.
-        Returns (the point evaluated, its evaluations, whether the update was cut).
+        Returns (the point evaluated, its evaluations).
         """
-        if which is not None:
-            point = u.copy()
-            for b in which:  # (a few rows: cheaper than a fancy index)
-                point[b] = u_next[b]
+        for _ in range(MAX_CUTS):
             try:
-                return point, self._evaluate_some(point, which, evals), False
-            except (NonFiniteOutput, BearingContactError):
-                pass  # (cut, as below, with every bearing)
-        for cut in range(MAX_CUTS):
-            try:
-                return u_next, self._evaluate(u_next), cut > 0
+                return u_next, self._evaluate(u_next)
             except (NonFiniteOutput, BearingContactError):
                 eps = np.hypot(u_next[:, 0], u_next[:, 1]) / self.clearances
                 self._clipped.add(int(np.argmax(eps)) + 1)
                 u_next = u + 0.5 * (u_next - u)
-        return u_next, self._evaluate(u_next), True
+        return u_next, self._evaluate(u_next)
 
     # -- one step -------------------------------------------------------------
 
@@ -347,60 +315,39 @@ class CoSimulation:
     def _newton(self, saved, t: float, h: float, u: np.ndarray, evals: np.ndarray) -> int:
         """Interface-Jacobian Newton: the structure, given the bearings'
         tangents, answers with the Newton update; the bearings evaluated
-        there give the residual (and the next linearisation).
-
-        After the first update only the bearings whose residual is not predicted
-        far below the tolerance from their own update are evaluated
-        (:class:`~cosim.master.convergence.UpdateConvergence`; none: the step is
-        accepted); the others keep their linearisation, exact to that residual."""
+        there give the residual (and the next linearisation)."""
         previous = None  # residual of the iterate the structure was linearised at
         current = self._tangents_current()  # (quadratic convergence needs exact tangents)
-        which = None  # the bearings evaluated after the first update (None: all)
         for iteration in range(1, self.max_iterations + 1):
             u_out = self._structure_step(saved, t, h, evals, u, restore=iteration > 1)
-            first = iteration == 1 and current
-            if first:  # each bearing's first update, as the criterion measures it
-                below = self.first_update.below(u_out, u, self.criterion(h).scales)
-                if below == UpdateConvergence.ALL:
-                    # Every bearing's residual after this update is predicted far
-                    # below tolerance: accept; the film forces are the linearisation
-                    # at u_out (exact to that residual).
-                    self.first_update.unconfirmed()
-                    self.last_forces = _linearised_forces(evals, u, u_out)
-                    self.stats.update_accepts += 1
-                    return iteration
-                if below == UpdateConvergence.SOME:
-                    mask = self.first_update.mask
-                    which = [b for b in range(len(mask)) if not mask[b]]
-            elif current and previous is not None and self.quadratic.next_below(previous):
+            if iteration == 1 and current:  # the first update, as the criterion measures it
+                update = self.criterion(h).measure((u_out - u).ravel())
+            if current and (
+                (previous is not None and self.quadratic.next_below(previous))
+                or (iteration == 1 and self.first_update.below(update))
+            ):
                 # Quadratic regime: this step applied a correction whose own
-                # residual is predicted far below tolerance. Accept, as above.
+                # residual is predicted far below tolerance. Accept; the film
+                # forces are the linearisation at u_out (exact to that residual).
                 self.last_forces = _linearised_forces(evals, u, u_out)
-                self.stats.quadratic_accepts += 1
+                if iteration == 1:
+                    self.stats.update_accepts += 1
+                else:
+                    self.stats.quadratic_accepts += 1
                 return iteration
-            u_next, evals_next, cut = self._evaluate_toward(
-                u, u_out, which if iteration == 1 else None, evals
-            )
+            u_next, evals_next = self._evaluate_toward(u, u_out)
             measure = self.residual.residual(evals, u, u_next, evals_next, h)
             if previous is not None and current:
                 self.quadratic.observe(previous, measure)
-            if first and not cut:
-                if which is not None:
-                    self.stats.partial_confirms += 1
-                    self.stats.evaluations_skipped += len(self.bearings) - len(which)
-                self.first_update.observe(self.residual.per_bearing[0], which is None)
-            if measure <= self.tolerance and not cut:
-                # (a bearing left at u keeps its linearisation, evaluated at u_out)
-                self.last_forces = (
-                    evals_next[:, :2].copy()
-                    if iteration > 1 or which is None
-                    else _linearised_forces(evals_next, u_next, u_out)
-                )
+            if iteration == 1 and current and u_next is u_out:
+                self.first_update.observe(update, measure)
+            if measure <= self.tolerance and u_next is u_out:
+                self.last_forces = evals_next[:, :2].copy()
                 return iteration
             if self._kept:
                 self._refresh_stalled(evals_next, self.residual.per_bearing)
             current = self._tangents_current()
-            previous = None if cut else measure
+            previous = measure if u_next is u_out else None
             u, evals = u_next, evals_next
         self._not_converged(saved, t, h, measure)
 
@@ -418,7 +365,7 @@ class CoSimulation:
             # Scaled by the criterion (positions / C, velocities / (2C/h)):
             # unscaled, velocities would dominate Aitken's and IQN-ILS's inner products.
             proposal = self.coupling.update(u.ravel() / scale, u_out.ravel() / scale)
-            u, evals, _ = self._evaluate_toward(u, (proposal * scale).reshape(-1, 4))
+            u, evals = self._evaluate_toward(u, (proposal * scale).reshape(-1, 4))
         self._not_converged(saved, t, h, measure)
 
     def _not_converged(self, saved, t: float, h: float, measure: float):
