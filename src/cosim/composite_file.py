@@ -136,7 +136,7 @@ class FileCoupledSystem(CoupledSystem):
         forces, the springs' −K q − C q̇ at the structure's motion."""
         self.motion = self.structure.all_motion()
         self.mesh_force, self.transmission_error = self.structure.monitors()
-        self.forces = self._setup.bearing_forces(self.motion, film_forces)
+        self.forces = self._setup.bearing_forces(self.motion, film_forces).copy()
 
 
 __all__ = ["FileCoupledSystem", "file_interface", "file_time_step"]

@@ -377,14 +377,19 @@ class SystemSetup:
         zeros = np.zeros((n, 2))
         self._springs = affine_arrays(zeros, self.k_spring, self.c_spring, zeros, zeros)
         self._spring_rows = np.array(self.springs, dtype=np.int64)
+        first, nf = (self.film or [0])[0], len(self.film)
+        run = self.film == list(range(first, first + nf))
+        self._film_rows = slice(first, first + nf) if run else np.array(self.film, np.intp)
+        self._forces = np.zeros((nf + n, 2))
 
     def bearing_forces(self, motion: np.ndarray, film_forces: np.ndarray) -> np.ndarray:
         """Every bearing's force (N, 2) N as results.csv has it: the film bearings'
-        ``film_forces``, the springs' −K q − C q̇ at ``motion`` (N, 4) m, m/s."""
-        forces = np.empty((len(motion), 2))
-        forces[self.film] = film_forces
+        ``film_forces``, the springs' −K q − C q̇ at ``motion`` (N, 4) m, m/s (an array
+        of this object's that the next call overwrites)."""
+        forces = self._forces
+        forces[self._film_rows] = film_forces
         if self.springs:
-            forces[self.springs] = affine_forces_at(self._springs, motion, self._spring_rows)
+            affine_forces_at(self._springs, motion, self._spring_rows, forces)
         return forces
 
     def master(self, algo, tolerance: float, constant_speed: bool = True) -> CoSimulation:

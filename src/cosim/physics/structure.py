@@ -146,20 +146,23 @@ def evaluate_affine(arrays, q, qdot):
 
 
 @njit
-def _affine_at_rows(f0, k, c, q0, v0, motion, rows):
+def _affine_at_rows(f0, k, c, q0, v0, motion, rows, out):
     n = rows.size
     q, qdot = np.empty((n, 2)), np.empty((n, 2))
     for i in range(n):
         q[i, 0], q[i, 1] = motion[rows[i], 0], motion[rows[i], 1]
         qdot[i, 0], qdot[i, 1] = motion[rows[i], 2], motion[rows[i], 3]
-    return _affine_bearings(f0, k, c, q0, v0, q, qdot)[0]
+    f = _affine_bearings(f0, k, c, q0, v0, q, qdot)[0]
+    for i in range(n):
+        out[rows[i], 0], out[rows[i], 1] = f[i, 0], f[i, 1]
 
 
-def affine_forces_at(arrays, motion: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """F (len(rows), 2) N of an affine bearing model (:func:`affine_arrays`, one bearing
-    per row index) at the journal motion ``motion[rows]`` = (x, y, vx, vy) m, m/s
-    (``motion`` a C-contiguous (N, 4) float array, ``rows`` int)."""
-    return _affine_at_rows(*arrays, motion, rows)
+def affine_forces_at(arrays, motion: np.ndarray, rows: np.ndarray, out: np.ndarray) -> None:
+    """Write into ``out[rows]`` ((N, 2) N) the forces of an affine bearing model
+    (:func:`affine_arrays`, one bearing per row index) at the journal motion
+    ``motion[rows]`` = (x, y, vx, vy) m, m/s (``motion`` a C-contiguous (N, 4) float
+    array, ``rows`` int)."""
+    _affine_at_rows(*arrays, motion, rows, out)
 
 
 def film_arrays(bearings, speeds) -> np.ndarray:
