@@ -248,8 +248,9 @@ def _run(
         motion = structure.all_motion()
         forces = setup.bearing_forces(motion, film_forces)
         mesh_force, te = structure.monitors()
+        mounts = structure.mount_motion() if structure.n_mounts else (None, None)
         recorder.record(t, motion[:, :2], motion[:, 2:], forces, mesh_force, te, iterations,
-                        *structure.mount_motion(), drive_speed=speed)  # fmt: skip
+                        *mounts, drive_speed=speed)  # fmt: skip
 
     kinds = sorted({system.bearings[b].model for b in film})
     extra = {
