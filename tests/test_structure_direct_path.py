@@ -108,11 +108,14 @@ def test_one_communication_step_of_two_newmark_steps_is_two_single_steps(kind, t
 
 def test_value_packer_gives_numpys_conversion_and_leaves_anything_else_to_numpy():
     """The packed array equals numpy's conversion bit for bit (signed zero, NaN, inf,
-    subnormals, ints, numpy scalars); another count or a non-number comes back as given."""
+    subnormals, ints, numpy scalars); a value the packing refuses goes through numpy's
+    conversion; another count is refused, never broadcast."""
     from cosim.fmi.system import ValuePacker
 
     pack = ValuePacker(6)
     values = [-0.0, math.nan, -math.inf, 5e-324, 3, np.float32(0.1)]
     assert pack(values).tobytes() == np.array(values, dtype=float).tobytes()
-    for other in ([1.0] * 5, [1.0] * 7, [1.0] * 5 + ["1.0"], 3.0):
-        assert pack(other) is other
+    assert list(pack([1.0] * 5 + ["2.5"])) == [1.0] * 5 + [2.5]  # (numpy's conversion)
+    for other in ([1.0] * 5, [1.0] * 7, [1.0], 3.0):
+        with pytest.raises(ValueError, match="for 6 inputs"):
+            pack(other)

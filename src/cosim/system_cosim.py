@@ -376,7 +376,10 @@ class SystemSetup:
         # the springs as the affine bearing model F = −K q − C q̇ (cosim.physics)
         n = len(self.springs)
         zeros = np.zeros((n, 2))
-        self._springs = affine_arrays(zeros, self.k_spring, self.c_spring, zeros, zeros)
+        # (F0 = −0: −0 − K q − C q̇ keeps the sign of an exact zero as −K q − C q̇ does)
+        self._springs = affine_arrays(
+            np.full((n, 2), -0.0), self.k_spring, self.c_spring, zeros, zeros
+        )
         self._spring_rows = np.array(self.springs, dtype=np.int64)
         first, nf = (self.film or [0])[0], len(self.film)
         run = self.film == list(range(first, first + nf))

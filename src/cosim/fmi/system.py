@@ -203,9 +203,9 @@ STRUCTURE_OUTPUTS = (
 class ValuePacker:
     """``pack(values)``: a float64 array of ``values`` (a sequence of n numbers, as a
     setReal hands them over) packed into one buffer that the next call overwrites —
-    about half the time of numpy's conversion of a list of 56. Anything the packing
-    refuses (another count, a value that is not a number) comes back as it is, for
-    numpy's conversion to take (or reject) as before.
+    about half the time of numpy's conversion of a list of 56. Values the packing
+    refuses (not plain numbers) go through numpy's conversion instead; any other
+    count than n is a ValueError (never broadcast).
 
     Args:
         n: the number of values.
@@ -220,7 +220,10 @@ class ValuePacker:
         try:
             self._pack(self._bytes, 0, *values)
         except (struct.error, TypeError):
-            return values
+            array = np.asarray(values, dtype=float)
+            if array.shape != self.array.shape:
+                raise ValueError(f"{array.size} values for {self.array.size} inputs") from None
+            return array
         return self.array
 
 
