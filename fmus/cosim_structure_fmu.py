@@ -68,7 +68,6 @@ The FMU bundles the ``cosim`` package in its resources and imports that copy.
 """
 
 import sys
-from dataclasses import replace
 from operator import itemgetter
 from pathlib import Path
 
@@ -92,6 +91,7 @@ from cosim.fmi.ports import (  # noqa: E402
 )
 from cosim.fmi.ports import get_real as _ports_get_real  # noqa: E402
 from cosim.fmi.ports import set_real as _ports_set_real  # noqa: E402
+from cosim.fmi.structure_steps import StructureSteps  # noqa: E402
 from cosim.fmi.system import (  # noqa: E402
     BEARING_INPUT_FIELDS,
     BEARING_OUTPUT_FIELDS,
@@ -103,11 +103,10 @@ from cosim.fmi.system import (  # noqa: E402
     static_bearing_inputs,
     system_parameters,
 )
-from cosim.physics.drive import sub_step_targets  # noqa: E402
 from cosim.physics.dynamics import StructureStepper, field_major_linearisation  # noqa: E402
 from cosim.physics.finite_bearing_table import add_table_folder, find_table  # noqa: E402
 from cosim.physics.structure import N_BEARINGS, SystemParameters  # noqa: E402
-from cosim.stepping import STEP_MATCH, communication_sub_steps  # noqa: E402
+from cosim.stepping import STEP_MATCH  # noqa: E402
 
 release(__file__, _ADDED)
 
@@ -146,7 +145,7 @@ def _stepper(model) -> StructureStepper:
     return stepper
 
 
-class GearShaftStructure(Fmi2Slave):
+class GearShaftStructure(StructureSteps, Fmi2Slave):
     """Gear-shaft structure of the paper with external bearing forces, SI units."""
 
     author = "cosim"
@@ -325,11 +324,6 @@ class GearShaftStructure(Fmi2Slave):
 
         return getter
 
-    def _drive_targets(self, stepper, count: int) -> list[tuple]:
-        """(speed, torque) at the end of each of ``count`` sub-steps (cosim.physics.drive)."""
-        speed, torque = self._drive_in["speed_in"], self._drive_in["torque_in"]
-        return sub_step_targets(stepper.drive_state, speed, torque, count)
-
     def _global_getter(self, name):
         def getter():
             out = self._started().outputs
@@ -453,38 +447,7 @@ class GearShaftStructure(Fmi2Slave):
                 f"at t = {stepper.state.time!r} s; stepping from the structure's time",
                 Fmi2Status.warning,
             )
-        if not step_size >= 0.0:  # (NaN too)
-            self.log(f"{self.instance_name}: doStep with step size {step_size!r} s: it must be "
-                     ">= 0", Fmi2Status.error)  # fmt: skip
-            return False
-        count, dt = communication_sub_steps(step_size, stepper.dt)
-        if count == 0:  # a remainder step: the time moves on, the state stays
-            stepper.state = replace(stepper.state, time=stepper.state.time + step_size)
-            return True
-        try:
-            targets = self._drive_targets(stepper, count)
-        except CosimError as err:
-            self.log(f"{self.instance_name}: step at t = {current_time:.9g} s: {err}",
-                     Fmi2Status.error)  # fmt: skip
-            return False
-        return self._advance(stepper, current_time, targets, dt)
-
-    def _advance(self, stepper, current_time: float, targets, dt: float) -> bool:
-        """Steps of ``dt`` to the drive ``targets`` (speed, torque) on the bearing inputs;
-        a failed step leaves the state where the first began."""
-        # A step replaces the state and outputs, never changes them in place: the
-        # objects themselves are the state to go back to (no copies on the hot path).
-        start = (stepper.state, stepper.outputs, stepper.drive_state)
-        bearings = self._bearings
-        try:
-            for speed, torque in targets:
-                stepper.step(bearings, dt=dt, speed=speed, torque=torque)
-        except CosimError as err:
-            stepper.set_state(start)  # the importer may retry from where the step began
-            self.log(f"{self.instance_name}: step at t = {current_time:.9g} s: {err}",
-                     Fmi2Status.error)  # fmt: skip
-            return False
-        return True
+        return self._sub_steps(stepper, current_time, step_size)
 
     # -- FMU state ----------------------------------------------------------
 

@@ -41,7 +41,6 @@ The FMU bundles the ``cosim`` package in its resources and imports that copy.
 """
 
 import sys
-from dataclasses import replace
 from operator import itemgetter
 from pathlib import Path
 
@@ -65,6 +64,7 @@ from cosim.fmi.ports import (  # noqa: E402
 )
 from cosim.fmi.ports import get_real as _ports_get_real  # noqa: E402
 from cosim.fmi.ports import set_real as _ports_set_real  # noqa: E402
+from cosim.fmi.structure_steps import StructureSteps  # noqa: E402
 from cosim.fmi.system import BEARING_INPUT_FIELDS, ValuePacker  # noqa: E402
 from cosim.fmi.system_file import (  # noqa: E402
     MOTION_FIELDS,
@@ -77,12 +77,11 @@ from cosim.fmi.system_file import (  # noqa: E402
     read_system,
     with_parameters,
 )
-from cosim.physics.drive import sub_step_targets  # noqa: E402
 from cosim.physics.finite_bearing_table import add_table_folder  # noqa: E402
 from cosim.physics.shaft import dof  # noqa: E402
 from cosim.physics.structure import affine_arrays  # noqa: E402
 from cosim.physics.system.model import MixedBearings, _Affine  # noqa: E402
-from cosim.stepping import STEP_MATCH, communication_sub_steps  # noqa: E402
+from cosim.stepping import STEP_MATCH  # noqa: E402
 
 release(__file__, _ADDED)
 
@@ -121,8 +120,10 @@ def _block_source(out, mounts: bool = True) -> list[float]:
     return values
 
 
-class SystemStructure(Fmi2Slave):
+class SystemStructure(StructureSteps, Fmi2Slave):
     """The structure of the system file in the resources, bearing forces external, SI."""
+
+    _step_errors = (CosimError, np.linalg.LinAlgError)  # (a singular step matrix too)
 
     author = "cosim"
     description = (
@@ -409,39 +410,7 @@ class SystemStructure(Fmi2Slave):
     def _do_step(self, current_time: float, step_size: float) -> bool:
         """doStep with every check and any step size or drive input."""
         stepper = self._started()
-        if not step_size >= 0.0:  # (NaN too)
-            self.log(f"{self.instance_name}: doStep with step size {step_size!r} s: it must be "
-                     ">= 0", Fmi2Status.error)  # fmt: skip
-            return False
-        count, dt = communication_sub_steps(step_size, stepper.dt)
-        if count == 0:  # a remainder step: the time moves on, the state stays
-            stepper.state = replace(stepper.state, time=stepper.state.time + step_size)
-            return True
-        speed, torque = self._drive_in["speed_in"], self._drive_in["torque_in"]
-        try:
-            targets = sub_step_targets(stepper.drive_state, speed, torque, count)
-        except CosimError as err:
-            self.log(f"{self.instance_name}: step at t = {current_time:.9g} s: {err}",
-                     Fmi2Status.error)  # fmt: skip
-            return False
-        return self._advance(stepper, current_time, targets, dt)
-
-    def _advance(self, stepper, current_time: float, targets, dt: float) -> bool:
-        """Steps of ``dt`` to the drive ``targets`` (speed, torque) on the bearing inputs;
-        a failed step leaves the state where the first began."""
-        # A step replaces the state and outputs, never changes them in place: the
-        # objects themselves are the state to go back to (no copies on the hot path).
-        start = (stepper.state, stepper.outputs, stepper.drive_state)
-        bearings = self._bearings
-        try:
-            for w, tau in targets:
-                stepper.step(bearings, dt=dt, speed=w, torque=tau)
-        except (CosimError, np.linalg.LinAlgError) as err:
-            stepper.set_state(start)
-            self.log(f"{self.instance_name}: step at t = {current_time:.9g} s: {err}",
-                     Fmi2Status.error)  # fmt: skip
-            return False
-        return True
+        return self._sub_steps(stepper, current_time, step_size)
 
     # -- FMU state ----------------------------------------------------------
 
