@@ -276,10 +276,7 @@ class GearShaftStructure(StructureSteps, Fmi2Slave):
         self._inputs_version += 1
         slots = _SLOT[np.asarray(flat_indices)]
         self._inputs[slots] = values
-        if self._set is not self._all_set:  # (once all are set, the shared all-true mask)
-            self._set[slots] = True
-            if self._set.all():
-                self._set = self._all_set
+        self._mark_set(slots)
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
         """fmi2SetReal. Every bearing input in order (the master's call each coupling

@@ -262,10 +262,7 @@ class SystemStructure(StructureSteps, Fmi2Slave):
         """Store ``values`` at the film-bearing input indices k * width + j."""
         idx = np.asarray(flat_indices)
         self._inputs[self._place[idx]] = values
-        if self._set is not self._all_set:  # (once all are set, the shared all-true mask)
-            self._set[idx] = True
-            if self._set.all():
-                self._set = self._all_set
+        self._mark_set(idx)
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
         """fmi2SetReal. Every film-bearing input in order (the master's call each
@@ -348,7 +345,7 @@ class SystemStructure(StructureSteps, Fmi2Slave):
 
             model = self._ensure_model()
             stepper = SystemStepper(model)
-            stepper.start(self._linearisation())
+            stepper.start(self._bearings)
             shapes = stepper.modal.shapes
             rows = [dof(model.wheel_nodes[w], a) for w in self._wheels for a in (0, 1)]
             self._wheel_rows = shapes[rows, :]
@@ -387,10 +384,6 @@ class SystemStructure(StructureSteps, Fmi2Slave):
         if not all(np.shares_memory(a, buffer) for a in group.arrays):
             raise AssertionError("the affine arrays must be views of the buffer")
         self._bearings = MixedBearings(nb, [(np.arange(nb), group)], self._names)
-
-    def _linearisation(self) -> MixedBearings:
-        """The bearings the steps take (their arrays view the inputs' buffer)."""
-        return self._bearings
 
     def exit_initialization_mode(self) -> None:
         self._started()

@@ -288,7 +288,7 @@ def test_the_structure_fmu_gives_each_film_bearing_its_inputs_and_each_spring_it
     ins = sorted(s.ports.array_indices, key=s.ports.array_indices.get)
     values = np.arange(1.0, 1.0 + len(ins))  # every input its own value
     s.set_real(ins, values.tolist())
-    force, stiffness, damping, position, velocity = s._linearisation().groups[0][1].arrays
+    force, stiffness, damping, position, velocity = s._bearings.groups[0][1].arrays
     rows = values.reshape(4, 14)
     for k, b in enumerate(s._film):
         np.testing.assert_array_equal(force[b], rows[k, 0:2])

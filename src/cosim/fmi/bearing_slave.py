@@ -61,6 +61,7 @@ from cosim.fmi.ports import (
 from cosim.physics.bearing import JournalBearing
 
 _MOTION = ("x", "y", "vx", "vy")  # the inputs that change every evaluation
+_ALL_MOTION = (0, 1, 2, 3)  # their indices, all four in order
 _INPUT_NAMES = tuple(name for name, _, _ in BEARING_INPUTS)
 #: the outputs the co-simulation master reads in one getReal per evaluation
 #: (cosim.master.components.EVALUATION_FIELDS): the first ten outputs
@@ -140,11 +141,10 @@ class BearingSlave(Fmi2Slave):
         """The value-reference lists of the master's evaluation (:meth:`set_real`,
         :meth:`get_real`): x, y, vx, vy set together, the ten forces and tangents
         read together. None (never equal to a list) where the fast path does not
-        apply: a subclass that stores the motion its own way, or outputs whose
-        first ten are not the forces and tangents read from the output block."""
+        apply: outputs whose first ten are not the forces and tangents read from the
+        output block."""
         refs = {v.name: v.value_reference for v in self.vars.values()}
-        own_store = type(self)._store_motion is not BearingSlave._store_motion
-        self._motion_refs = None if own_store else [refs[n] for n in _MOTION]
+        self._motion_refs = [refs[n] for n in _MOTION]
         forces = all(block.get(name) == i for i, name in enumerate(_FORCES))
         self._force_refs = [refs[n] for n in _FORCES] if forces else None
 
@@ -207,7 +207,7 @@ class BearingSlave(Fmi2Slave):
     def _store_motion(self, indices, values) -> None:
         """x, y, vx, vy set together (the master's one setReal per evaluation)."""
         inputs = self._in
-        if indices == (0, 1, 2, 3):
+        if indices == _ALL_MOTION:
             inputs["x"], inputs["y"], inputs["vx"], inputs["vy"] = values
         else:
             for i, value in zip(indices, values, strict=True):
@@ -273,9 +273,7 @@ class BearingSlave(Fmi2Slave):
         """fmi2SetReal: the master's x, y, vx, vy in one store, else
         :func:`cosim.fmi.ports.set_real` (as :meth:`_store_motion` does it)."""
         if vrs.__class__ is list and vrs == self._motion_refs:
-            inputs = self._in
-            inputs["x"], inputs["y"], inputs["vx"], inputs["vy"] = values
-            self._out = None
+            self._store_motion(_ALL_MOTION, values)  # (the ports' plan for that list)
             return
         set_real(self, vrs, values)
 

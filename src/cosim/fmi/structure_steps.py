@@ -1,4 +1,5 @@
-"""The general doStep of the structure FMUs (GearShaftStructure, SystemStructure).
+"""The general doStep of the structure FMUs (GearShaftStructure, SystemStructure),
+and which of their bearing inputs the importer has set.
 
 Both slaves step a :class:`~cosim.physics.dynamics.StructureStepper` (or the system's)
 on the bearing linearisation their inputs hold; the master's own call (one Newmark
@@ -21,11 +22,21 @@ from cosim.stepping import communication_sub_steps
 
 class StructureSteps:
     """Mixin of a structure slave: ``_bearings`` (the linearisation the steps take),
-    ``_drive_in`` (the inputs speed_in and torque_in, None if never set), ``log`` and
-    ``instance_name`` (pythonfmu's Fmi2Slave). ``_step_errors``: the exceptions of a
-    step that the slave answers with an error instead of raising."""
+    ``_drive_in`` (the inputs speed_in and torque_in, None if never set), ``_set`` and
+    ``_all_set`` (which bearing inputs the importer set, and the read-only all-true
+    mask of that shape), ``log`` and ``instance_name`` (pythonfmu's Fmi2Slave).
+    ``_step_errors``: the exceptions of a step that the slave answers with an error
+    instead of raising."""
 
     _step_errors: tuple[type[BaseException], ...] = (CosimError,)
+
+    def _mark_set(self, index) -> None:
+        """The bearing inputs at ``index`` of ``_set`` are set by the importer (once all
+        are, ``_set`` is the shared all-true mask, as a full setReal leaves it)."""
+        if self._set is not self._all_set:
+            self._set[index] = True
+            if self._set.all():
+                self._set = self._all_set
 
     def _drive_targets(self, stepper, count: int) -> list[tuple]:
         """(speed, torque) at the end of each of ``count`` sub-steps (cosim.physics.drive)."""
