@@ -139,9 +139,11 @@ def _block_source(out) -> list[float]:
 
 
 def _stepper(model) -> StructureStepper:
-    """The FMU's stepper: its bearing forces are inputs, so its outputs go without them."""
+    """The FMU's stepper: its bearing forces are inputs, so its outputs go without them;
+    a master re-steps an instant with new inputs, so it keeps the free response."""
     stepper = StructureStepper(model)
     stepper.bearing_forces = False
+    stepper.keep_free_response = True
     return stepper
 
 

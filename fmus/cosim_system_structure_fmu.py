@@ -345,6 +345,7 @@ class SystemStructure(StructureSteps, Fmi2Slave):
 
             model = self._ensure_model()
             stepper = SystemStepper(model)
+            stepper.keep_free_response = True  # (a master re-steps an instant)
             stepper.start(self._bearings)
             shapes = stepper.modal.shapes
             rows = [dof(model.wheel_nodes[w], a) for w in self._wheels for a in (0, 1)]

@@ -217,3 +217,41 @@ def test_a_field_major_linearisation_steps_as_the_same_bearing_inputs_given_apar
     assert np.max(np.abs(outputs[0])) > 0  # (the step moved)
     with pytest.raises(ValueError, match="56 contiguous"):
         field_major_linearisation(values.astype(np.float32), 4)
+
+
+def test_a_restep_from_a_restored_state_keeps_nothing_stale():
+    """A master's Newton iterations: step, restore, step again with other bearing
+    inputs. With the free response kept, each re-step gives bit for bit what a stepper
+    that keeps nothing gives; a kept response of another instant or state would not
+    (the unbalance turns between steps, the state moves)."""
+    from cosim.physics.dynamics import BearingLinearisation
+
+    model = GearShaftModel(SystemParameters(elements_per_shaft=8))
+    rng = np.random.default_rng(11)
+
+    def lin():  # a stiff linearisation near the centre, other on each try
+        return BearingLinearisation(
+            force=rng.normal(0, 50, (4, 2)),
+            stiffness=1e8 * np.eye(2) + rng.normal(0, 1e6, (4, 2, 2)),
+            damping=1e4 * np.eye(2) + rng.normal(0, 1e2, (4, 2, 2)),
+            position=rng.normal(0, 1e-6, (4, 2)),
+            velocity=rng.normal(0, 1e-4, (4, 2)),
+        )
+
+    inputs = [[lin() for _ in range(3)] for _ in range(4)]
+    runs = []
+    for keep in (True, False):
+        stepper = StructureStepper(model)
+        stepper.keep_free_response = keep
+        stepper.start(model.linear_bearings)
+        outputs = []
+        for step_inputs in inputs:  # four instants, three tries each, the last kept
+            start = stepper.get_state()
+            for i, bearings in enumerate(step_inputs):
+                if i:
+                    stepper.set_state(start)
+                out = stepper.step(bearings)
+                outputs.append(np.concatenate([out.position.ravel(), out.velocity.ravel()]))
+        runs.append(np.array(outputs))
+    assert np.array_equal(runs[0].view(np.int64), runs[1].view(np.int64))
+    assert np.ptp(runs[0][:, 0]) > 0  # (the tries and the steps differ)

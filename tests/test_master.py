@@ -209,6 +209,31 @@ def test_quadratic_convergence_predicts_only_from_enough_well_resolved_observati
     assert quad.next_below(3.0e-7)
 
 
+def test_quadratic_convergence_predicts_from_the_largest_ratio_in_its_memory():
+    """The kept largest ratio is max() of the last ``memory`` ones after any sequence
+    (a larger one arriving, the largest leaving, ties), so the prediction is the one
+    a fresh max() would give; a NaN ratio allows no prediction until it has left."""
+    rng = np.random.default_rng(3)
+    tol, memory = 1e-9, 8
+    quad = QuadraticConvergence(tolerance=tol, safety=0.1, memory=memory)
+    ratios = []
+    for k in range(400):
+        m = float(rng.choice([1e2, 1e3, 1e4])) * (1.0 if k % 7 else rng.uniform(0.5, 2.0))
+        quad.observe(1e-6, m * 1e-12)  # M = m
+        ratios.append(m)
+        largest = max(ratios[-memory:])
+        edge = np.sqrt(0.1 * tol / largest)  # M r² = 0.1 tol
+        if len(ratios) >= 4:  # (four observations before any prediction)
+            assert quad.next_below(edge * 0.999) and not quad.next_below(edge * 1.001)
+    quad.observe(1e-6, float("nan"))
+    for _ in range(memory - 1):
+        assert not quad.next_below(1e-12)
+        quad.observe(1e-6, 1e-9)
+    assert not quad.next_below(1e-12)
+    quad.observe(1e-6, 1e-9)  # the NaN has left
+    assert quad.next_below(1e-12)
+
+
 def test_periodic_predictor_is_exact_for_a_periodic_motion_with_polynomial_drift():
     """u(k) = p(k) + drift(k), p of period T. With one period of history the
     predictor is exact for a linear drift, with two for a quadratic one; a

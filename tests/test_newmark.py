@@ -175,3 +175,52 @@ def test_diagonal_operands_of_a_full_system_is_a_clear_error():
     with pytest.raises(CosimError, match="not diagonal"):
         nm.diagonal_operands()
     assert not nm.diagonal
+
+
+def _free_operands(rng, n=12, m=3, k=2):
+    """A diagonal system's operands for the free-response kernels (any numbers)."""
+    coef = np.array([1e-4, 4e8, 2e4, 4e4, 1.0, 1.0, 0.0])
+    return (
+        rng.normal(size=n), rng.normal(size=n), rng.normal(size=n), coef,
+        rng.uniform(0.1, 1, n), rng.uniform(0.1, 1, n), rng.normal(size=(n, k)),
+        rng.normal(size=k), rng.normal(size=(n, m)),
+    )  # fmt: skip
+
+
+def test_kept_free_response_is_the_fresh_one_and_never_a_stale_one():
+    """The free response kept for a re-step (a master's Newton iterations) is the fresh
+    computation's, bit for bit; any other state or forcing weight — a velocity changed
+    in its last place, a zero of the other sign — gets a fresh one, not the kept."""
+    from cosim.physics.newmark import _diagonal_free_response, _kept_free_response
+
+    rng = np.random.default_rng(7)
+    x, v, a, coef, sm, sd, forcing, weights, u = _free_operands(rng)
+    n, m, k = x.size, u.shape[1], weights.size
+    kept = (np.zeros(1 + 3 * n + k), np.zeros(n), np.zeros((4, m)))
+
+    def both(x, v, a, weights):
+        fresh = _diagonal_free_response(x, v, a, coef, sm, sd, forcing, weights, u)
+        got = _kept_free_response(x, v, a, coef, sm, sd, forcing, weights, u, *kept)
+        for f, g in zip(fresh, got, strict=True):
+            assert np.array_equal(f.view(np.int64), g.view(np.int64))
+        return got
+
+    first = both(x, v, a, weights)
+    again = both(x.copy(), v.copy(), a.copy(), weights.copy())  # the same values: kept
+    assert again[0] is not first[0]  # (the kept buffers, not the first call's arrays)
+    assert np.shares_memory(again[0], kept[1])
+    v2 = v.copy()
+    v2[3] = np.nextafter(v2[3], np.inf)  # one ulp
+    assert not np.shares_memory(both(x, v2, a, weights)[0], kept[1])
+    w2 = weights.copy()
+    w2[1] += 1.0
+    both(x, v2, a, w2)
+    z = np.zeros_like(x)
+    both(z, z, z, w2)
+    both(-z, z, z, w2)  # -0.0: a state of its own
+    assert kept[0][1:].view(np.int64)[0] == np.array(-0.0).view(np.int64)
+    # nothing kept with empty buffers (a solver that steps each instant once)
+    from cosim.physics.newmark import NOTHING_KEPT
+
+    out = _kept_free_response(x, v, a, coef, sm, sd, forcing, weights, u, *NOTHING_KEPT)
+    assert np.array_equal(out[0], first[0]) and NOTHING_KEPT[0].size == 0

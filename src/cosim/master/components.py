@@ -77,6 +77,7 @@ class PhysicsStructure:
     def __init__(self, model: GearShaftModel) -> None:
         self.model = model
         self.stepper = StructureStepper(model)
+        self.stepper.keep_free_response = True  # (the master re-steps an instant)
         self.stepper.start(model.linear_bearings)
         self.inputs = BearingLinearisation()
 

@@ -140,19 +140,35 @@ class QuadraticConvergence:
         self.tolerance, self.safety = tolerance, safety
         self._ratios: deque[float] = deque(maxlen=memory)
         self._minimum = max(4, memory // 4)  # observations before predicting
+        self._largest: float | None = None  # max(self._ratios); None: to find again
+        self._unknown = 0  # observations until a NaN ratio has left the memory
+
+    def _remember(self, ratio: float) -> None:
+        """Keep a ratio (the oldest goes once ``memory`` are kept)."""
+        ratios = self._ratios
+        if len(ratios) == ratios.maxlen and ratios[0] == self._largest:
+            self._largest = None  # the largest leaves: found again when asked
+        ratios.append(ratio)
+        self._unknown = max(self._unknown - 1, 0)
+        if ratio != ratio:  # a NaN: no prediction while it is remembered
+            self._unknown, ratios[-1] = ratios.maxlen, 0.0
+        elif self._largest is not None and ratio > self._largest:
+            self._largest = ratio
 
     def observe(self, residual: float, next_residual: float) -> None:
         if residual > 10.0 * self.tolerance:
-            self._ratios.append(next_residual / residual**2)
+            self._remember(next_residual / residual**2)
 
     def next_below(self, residual: float) -> bool:
         return residual <= 1e3 * self.tolerance and self._predicted_below(residual)
 
     def _predicted_below(self, x: float) -> bool:
         """Enough observations, and M x² below safety · tolerance (a NaN x: False)."""
-        if len(self._ratios) < self._minimum:
+        if len(self._ratios) < self._minimum or self._unknown:
             return False
-        return max(self._ratios) * x**2 <= self.safety * self.tolerance
+        if self._largest is None:  # (once per observation that changes it, not per call)
+            self._largest = max(self._ratios)
+        return self._largest * x**2 <= self.safety * self.tolerance
 
 
 class UpdateConvergence(QuadraticConvergence):
@@ -188,7 +204,7 @@ class UpdateConvergence(QuadraticConvergence):
         self._skipped = 0
         # (residuals near rounding, 1e-6 of the tolerance, say nothing of the curvature)
         if update > 0.0 and residual > 1e-6 * self.tolerance:
-            self._ratios.append(residual / update**2)
+            self._remember(residual / update**2)
 
     def below(self, update: float) -> bool:
         """Whether the residual after the update d is predicted below safety · tolerance

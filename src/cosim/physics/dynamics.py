@@ -27,11 +27,12 @@ from cosim.physics.bearing import _FILM_OK
 from cosim.physics.drive import Drive, DriveState, bearings_at_speeds
 from cosim.physics.newmark import (
     MAX_BACKTRACKS,
+    NOTHING_KEPT,
     CondensedNewmark,
     NewmarkState,
     StepReport,
-    _diagonal_free_response,
     _diagonal_update,
+    _kept_free_response,
     _newton_iteration,
     _predict,
     _rate,
@@ -176,7 +177,7 @@ def build_integrator(
 def _structure_step(
     x, v, a, t, coef, solve_mass, solve_damping, forcing, weights, u, gain, flex, tolerance,
     max_iterations, z, e, wz, slices, mesh_offset, shift, has_shift, kind, film, f0, k, c, q0, v0,
-    finite, tables, ranges, which,
+    finite, tables, ranges, which, key, kept_x, kept_p,
 ):  # fmt: skip
     """One condensed Newmark step of the structure with a known bearing kind (compiled).
 
@@ -187,10 +188,11 @@ def _structure_step(
     Returns (status, failing bearing, iterations, last correction in
     tolerances, mesh force N, y, ẏ, f, x_new, v_new, a_new, Uᵀx_new); on a
     failure (status ≠ _STEP_OK) y and ẏ are the failing iterate and the state
-    arrays are the old ones.
+    arrays are the old ones. key, kept_x, kept_p: the free response kept for a
+    re-step of the same instant (:func:`cosim.physics.newmark._kept_free_response`).
     """
-    x_free, p = _diagonal_free_response(
-        x, v, a, coef, solve_mass, solve_damping, forcing, weights, u
+    x_free, p = _kept_free_response(
+        x, v, a, coef, solve_mass, solve_damping, forcing, weights, u, key, kept_x, kept_p
     )
     y_free = p[0].copy()
     y_n = p[1].copy()
@@ -272,6 +274,9 @@ class StructureStepper:
         #: run steps with a known bearing kind as one compiled kernel (else
         #: through the force callback: the same numbers, slower)
         self.use_kernel = True
+        #: keep a step's free response for a re-step of the same instant from the same
+        #: state (a co-simulation master's Newton iterations; the same numbers)
+        self.keep_free_response = False
         #: compute the outputs' bearing forces (False: ``bearing_force`` is None; a
         #: structure FMU, whose bearing forces are its inputs, has no use for them)
         self.bearing_forces = True
@@ -400,6 +405,7 @@ class StructureStepper:
             flex, tol, max_it,
             pts.z, pts.e, pts._wz, pts.slices, force.mesh_offset, force.shift, force.has_shift,
             kind, film, *affine, *finite,
+            *(integrator.kept_free_response() if self.keep_free_response else NOTHING_KEPT),
         )  # fmt: skip
         status, b, iterations, size, mesh_force, y, ydot, f, x_new, v_new, a_new, y_new = r
         force.last["mesh_force"] = mesh_force

@@ -48,6 +48,10 @@ InterfaceForce = Callable[
 # compiled kernels (one implementation, shared by every caller)
 # --------------------------------------------------------------------------
 
+#: keep no free response (:func:`_kept_free_response`): a solver that steps each
+#: instant once (writable, as the real buffers: one compiled signature serves both)
+NOTHING_KEPT = (np.zeros(0), np.zeros(0), np.zeros((0, 0)))
+
 
 @njit
 def _solve_dense(a, b):
@@ -193,6 +197,63 @@ def _diagonal_free_response(x, v, a, coef, solve_mass, solve_damping, forcing, w
             p[1, j] += uij * x[i]
             p[2, j] += uij * v[i]
             p[3, j] += uij * a[i]
+    return x_free, p
+
+
+@njit
+def _holds(bits, at, part):
+    """Whether bits[at : at + part.size] are part's bits (so a signed zero or a NaN
+    never passes for another value)."""
+    got = part.view(np.int64)
+    for i in range(got.shape[0]):
+        if bits[at + i] != got[i]:
+            return False
+    return True
+
+
+@njit
+def _same_bits(key, x, v, a, weights):
+    """Whether key[1:] holds x, v, a, weights bit for bit."""
+    bits = key.view(np.int64)
+    n = x.shape[0]
+    return (
+        _holds(bits, 1, x)
+        and _holds(bits, 1 + n, v)
+        and _holds(bits, 1 + 2 * n, a)
+        and _holds(bits, 1 + 3 * n, weights)
+    )
+
+
+@njit
+def _kept_free_response(
+    x, v, a, coef, solve_mass, solve_damping, forcing, weights, u, key, kept_x, kept_p
+):  # fmt: skip
+    """:func:`_diagonal_free_response`, kept for the last state and forcing weights.
+
+    A co-simulation master steps one instant several times from the same state with
+    other bearing inputs only (Newton on the interface): the free response is the
+    same each time, bit for bit, and the kept one is returned (the caller only reads
+    it). ``key`` (1 + 3n + k,): a flag (1: kept) and the bits of x, v, a, weights;
+    ``kept_x`` (n,), ``kept_p`` (4, m): the kept response, overwritten on a miss.
+    An empty ``key`` keeps nothing (a solver that steps each instant once).
+    """
+    if key.shape[0] == 0:
+        return _diagonal_free_response(
+            x, v, a, coef, solve_mass, solve_damping, forcing, weights, u
+        )
+    if key[0] == 1.0 and _same_bits(key, x, v, a, weights):
+        return kept_x, kept_p
+    x_free, p = _diagonal_free_response(
+        x, v, a, coef, solve_mass, solve_damping, forcing, weights, u
+    )
+    n = x.shape[0]
+    key[1 : 1 + n] = x
+    key[1 + n : 1 + 2 * n] = v
+    key[1 + 2 * n : 1 + 3 * n] = a
+    key[1 + 3 * n :] = weights
+    key[0] = 1.0
+    kept_x[:] = x_free
+    kept_p[:, :] = p
     return x_free, p
 
 
@@ -352,6 +413,7 @@ class CondensedNewmark:
             self._solve_mass = np.ascontiguousarray(self._solve_mass, dtype=float)
             self._solve_damping = np.ascontiguousarray(self._solve_damping, dtype=float)
         self._coef = np.array([c.dt, c.a0, c.a1, c.a2, c.a3, c.a4, c.a5])
+        self._kept: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def external_force(self, t: float) -> np.ndarray:
         """F(t) (N, N·m) assembled from the forcing terms."""
@@ -389,6 +451,16 @@ class CondensedNewmark:
             self._coef, self._solve_mass, self._solve_damping, self._forcing_vectors,
             self._u, self._gain, self._flex, self.tolerance, self.max_iterations,
         )  # fmt: skip
+
+    def kept_free_response(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The buffers (key, x_free, Uᵀ[x_free, x, v, a]) in which the compiled step
+        kernels keep the last free response (:func:`_kept_free_response`), this
+        integrator's own (its operands are the response's other inputs)."""
+        if self._kept is None:
+            n, m = self._u.shape
+            k = self._forcing_vectors.shape[1]
+            self._kept = (np.zeros(1 + 3 * n + k), np.zeros(n), np.zeros((4, m)))
+        return self._kept
 
     def forcing_weights(self, t: float) -> np.ndarray:
         """The forcing functions' values at t, (k,) (kept for the last t: a

@@ -19,8 +19,8 @@ from cosim.physics.bearing import _FILM_OK
 from cosim.physics.gear import _slice_forces
 from cosim.physics.newmark import (
     MAX_BACKTRACKS,
-    _diagonal_free_response,
     _diagonal_update,
+    _kept_free_response,
     _newton_iteration,
     _predict,
     _rate,
@@ -148,15 +148,17 @@ def _system_step(
     x, v, a, t, coef, solve_mass, solve_damping, forcing, weights, u, gain, flex, tolerance,
     max_iterations, mz, me, mwz, mstart, mslices, offsets, shift, has_shift,
     film_idx, film, fin_idx, finite, tables, ranges, which, aff_idx, f0, k, c, q0, v0,
+    key, kept_x, kept_p,
 ):  # fmt: skip
     """One condensed Newmark step of a system (compiled): the loop of
-    :func:`cosim.physics.dynamics._structure_step` around :func:`_system_force`.
+    :func:`cosim.physics.dynamics._structure_step` around :func:`_system_force`
+    (key, kept_x, kept_p: its kept free response, as there).
 
     Returns (status, failing bearing, iterations, last correction in tolerances,
     mesh forces, y, ẏ, f, x_new, v_new, a_new, Uᵀx_new).
     """
-    x_free, p = _diagonal_free_response(
-        x, v, a, coef, solve_mass, solve_damping, forcing, weights, u
+    x_free, p = _kept_free_response(
+        x, v, a, coef, solve_mass, solve_damping, forcing, weights, u, key, kept_x, kept_p
     )
     y_free = p[0].copy()
     y_n = p[1].copy()

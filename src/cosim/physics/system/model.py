@@ -59,7 +59,13 @@ from cosim.physics.gear import (
     helical_mesh_vectors,
     mesh_vectors,
 )
-from cosim.physics.newmark import CondensedNewmark, NewmarkState, StepReport, _vector
+from cosim.physics.newmark import (
+    NOTHING_KEPT,
+    CondensedNewmark,
+    NewmarkState,
+    StepReport,
+    _vector,
+)
 from cosim.physics.shaft import HollowSection, disk_inertias, dof, uniform_mesh
 from cosim.physics.structure import (
     GRAVITY,
@@ -1118,6 +1124,9 @@ class SystemStepper:
         #: run steps with known bearing kinds as one compiled kernel (else through
         #: the force callback: the same numbers, slower)
         self.use_kernel = True
+        #: keep a step's free response for a re-step of the same instant from the same
+        #: state (a co-simulation master's Newton iterations; the same numbers)
+        self.keep_free_response = False
         self._slices = None
         self._mesh_at = (None, None, None)  # (points, their arrays' parts, the arrays)
         nm = len(model.mesh_names)
@@ -1207,6 +1216,7 @@ class SystemStepper:
             _vector(state.x), _vector(state.v), _vector(state.a), t, coef, s_mass, s_damp,
             forcing, integrator.forcing_weights(t) if weights is None else weights, u, gain,
             flex, tol, max_it, *mesh, force.shift, force.has_shift, *arrays,
+            *(integrator.kept_free_response() if self.keep_free_response else NOTHING_KEPT),
         )  # fmt: skip
         status, b, iterations, size, mesh_force, y, ydot, f, x_new, v_new, a_new, y_new = r
         force.last["mesh_force"] = mesh_force
