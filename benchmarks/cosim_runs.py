@@ -135,6 +135,10 @@ def main() -> None:
     )
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument(
+        "--ratio-repeats", type=int, default=7,
+        help="interleaved FMU / monolithic run pairs for the per-step ratios",
+    )  # fmt: skip
+    parser.add_argument(
         "--process-pairs", type=int, default=3,
         help="paired whole-process runs for the FMU / monolithic ratios",
     )  # fmt: skip
@@ -143,7 +147,7 @@ def main() -> None:
         help="only the FMU / monolithic ratios (paper case, double reduction)",
     )  # fmt: skip
     args = parser.parse_args()
-    fmu_ratios(args.periods, args.repeats, args.process_pairs)
+    fmu_ratios(args.periods, args.ratio_repeats, args.process_pairs)
     if args.ratios_only:
         return
     cosimulation.simulate(None, Path(tempfile.mkdtemp()), periods=1)  # build + warm up
