@@ -232,6 +232,8 @@ def test_quadratic_convergence_predicts_from_the_largest_ratio_in_its_memory():
     assert not quad.next_below(1e-12)
     quad.observe(1e-6, 1e-9)  # the NaN has left
     assert quad.next_below(1e-12)
+    with pytest.raises(ValueError, match="memory = 0"):
+        QuadraticConvergence(tolerance=tol, memory=0)
 
 
 def test_periodic_predictor_is_exact_for_a_periodic_motion_with_polynomial_drift():

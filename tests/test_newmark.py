@@ -196,7 +196,7 @@ def test_kept_free_response_is_the_fresh_one_and_never_a_stale_one():
     rng = np.random.default_rng(7)
     x, v, a, coef, sm, sd, forcing, weights, u = _free_operands(rng)
     n, m, k = x.size, u.shape[1], weights.size
-    kept = (np.zeros(1 + 3 * n + k), np.zeros(n), np.zeros((4, m)))
+    kept = (np.zeros(1 + coef.size + 3 * n + k), np.zeros(n), np.zeros((4, m)))
 
     def both(x, v, a, weights):
         fresh = _diagonal_free_response(x, v, a, coef, sm, sd, forcing, weights, u)
@@ -212,13 +212,24 @@ def test_kept_free_response_is_the_fresh_one_and_never_a_stale_one():
     v2 = v.copy()
     v2[3] = np.nextafter(v2[3], np.inf)  # one ulp
     assert not np.shares_memory(both(x, v2, a, weights)[0], kept[1])
+    a2 = a.copy()
+    a2[5] = np.nextafter(a2[5], -np.inf)
+    assert not np.shares_memory(both(x, v2, a2, weights)[0], kept[1])
+    assert np.shares_memory(both(x, v2, a2, weights)[0], kept[1])  # (and now kept)
     w2 = weights.copy()
     w2[1] += 1.0
     both(x, v2, a, w2)
+    # another step size (another integrator's constants), the same state and weights
+    coef2 = coef * np.array([0.5, 4.0, 2.0, 2.0, 1.0, 1.0, 1.0])  # (dt/2: a0, a1, a2)
+    fresh = _diagonal_free_response(x, v2, a, coef2, sm, sd, forcing, w2, u)
+    got = _kept_free_response(x, v2, a, coef2, sm, sd, forcing, w2, u, *kept)
+    for f, g in zip(fresh, got, strict=True):
+        assert np.array_equal(f, g)
+    assert not np.array_equal(fresh[0], both(x, v2, a, w2)[0])  # (the step size matters)
     z = np.zeros_like(x)
     both(z, z, z, w2)
     both(-z, z, z, w2)  # -0.0: a state of its own
-    assert kept[0][1:].view(np.int64)[0] == np.array(-0.0).view(np.int64)
+    assert kept[0][1 + coef.size :].view(np.int64)[0] == np.array(-0.0).view(np.int64)
     # nothing kept with empty buffers (a solver that steps each instant once)
     from cosim.physics.newmark import NOTHING_KEPT
 

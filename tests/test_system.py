@@ -441,3 +441,32 @@ def test_absurd_sizes_are_refused_naming_the_key_and_the_limit(where, key, value
     table[key] = value
     msgs = faults(data)
     assert any(f"key '{key}'" in m and expected in m for m in msgs), msgs
+
+
+def test_a_system_restep_keeps_nothing_stale_across_step_sizes_and_speeds():
+    """A master's tries of one instant on the double reduction, each from the restored
+    state: the step, the step at a driven speed (its own forcing weights), a half step
+    (another integrator) and the step again. With the free response kept, every try
+    gives bit for bit what a stepper that keeps nothing gives."""
+    from cosim.physics.system.model import SystemStepper
+
+    model = SystemModel(load_system(EXAMPLE))
+    bearings = model.nonlinear_bearings
+    runs = []
+    for keep in (True, False):
+        stepper = SystemStepper(model)
+        stepper.keep_free_response = keep
+        stepper.start(bearings)
+        dt, speed = stepper.dt, stepper.drive.speed0
+        rows = []
+        for _ in range(4):
+            start = (stepper.state, stepper.outputs, stepper.drive_state)
+            for i, (h, w) in enumerate(((dt, None), (dt, 1.01 * speed), (dt / 2, None),
+                                        (dt, None))):  # fmt: skip
+                if i:
+                    stepper.set_state(start)
+                out = stepper.step(bearings, dt=h, speed=w)
+                rows.append(np.concatenate([out.position.ravel(), stepper.state.x]))
+            stepper.step(bearings)
+        runs.append(np.array(rows))
+    assert np.array_equal(runs[0].view(np.int64), runs[1].view(np.int64))

@@ -126,7 +126,8 @@ class QuadraticConvergence:
     """Predicts Newton's next residual from r_k+1 ≈ M r_k² to skip a confirming evaluation.
 
     Keeps the largest M seen over the last ``memory`` observations (only
-    residuals well above the tolerance, where the ratio is not just rounding).
+    residuals well above the tolerance, where the ratio is not just rounding); a
+    NaN ratio allows no prediction until it has left those observations.
     ``next_below(r)`` says whether M r² is below ``safety`` · tolerance: the
     structure step that applies the correction then converges without a
     bearing evaluation to confirm it — as the monolithic Newton stops.
@@ -137,6 +138,8 @@ class QuadraticConvergence:
     """
 
     def __init__(self, tolerance: float, safety: float = 0.1, memory: int = 32) -> None:
+        if memory < 1:
+            raise ValueError(f"memory = {memory} must be >= 1 observation")
         self.tolerance, self.safety = tolerance, safety
         self._ratios: deque[float] = deque(maxlen=memory)
         self._minimum = max(4, memory // 4)  # observations before predicting
@@ -151,7 +154,7 @@ class QuadraticConvergence:
         ratios.append(ratio)
         self._unknown = max(self._unknown - 1, 0)
         if ratio != ratio:  # a NaN: no prediction while it is remembered
-            self._unknown, ratios[-1] = ratios.maxlen, 0.0
+            self._unknown = ratios.maxlen
         elif self._largest is not None and ratio > self._largest:
             self._largest = ratio
 

@@ -9,6 +9,13 @@ two).
 
 Set ``COSIM_NO_JIT=1`` in the environment to run the plain Python kernels
 even with numba installed (numba's own ``NUMBA_DISABLE_JIT=1`` works too).
+
+numba's cache of a kernel is checked against its own source file only: a kernel
+that calls one from another module (``dynamics._structure_step`` calls
+``newmark._kept_free_response``) keeps the callee's old machine code when only
+the callee's file changes. After editing a kernel in a checkout, delete the
+``*.nbi`` / ``*.nbc`` files under ``src/cosim`` (a fresh clone, an installed
+release and each FMU's bundled copy compile afresh).
 """
 
 from __future__ import annotations

@@ -212,15 +212,16 @@ def _holds(bits, at, part):
 
 
 @njit
-def _same_bits(key, x, v, a, weights):
-    """Whether key[1:] holds x, v, a, weights bit for bit."""
+def _same_bits(key, coef, x, v, a, weights):
+    """Whether key[1:] holds coef, x, v, a, weights bit for bit."""
     bits = key.view(np.int64)
-    n = x.shape[0]
+    n, c = x.shape[0], 1 + coef.shape[0]
     return (
-        _holds(bits, 1, x)
-        and _holds(bits, 1 + n, v)
-        and _holds(bits, 1 + 2 * n, a)
-        and _holds(bits, 1 + 3 * n, weights)
+        _holds(bits, 1, coef)
+        and _holds(bits, c, x)
+        and _holds(bits, c + n, v)
+        and _holds(bits, c + 2 * n, a)
+        and _holds(bits, c + 3 * n, weights)
     )
 
 
@@ -233,7 +234,8 @@ def _kept_free_response(
     A co-simulation master steps one instant several times from the same state with
     other bearing inputs only (Newton on the interface): the free response is the
     same each time, bit for bit, and the kept one is returned (the caller only reads
-    it). ``key`` (1 + 3n + k,): a flag (1: kept) and the bits of x, v, a, weights;
+    it). ``key`` (1 + 7 + 3n + k,): a flag (1: kept) and the bits of coef (the step's
+    constants: a response kept at another step size never passes), x, v, a, weights;
     ``kept_x`` (n,), ``kept_p`` (4, m): the kept response, overwritten on a miss.
     An empty ``key`` keeps nothing (a solver that steps each instant once).
     """
@@ -241,16 +243,17 @@ def _kept_free_response(
         return _diagonal_free_response(
             x, v, a, coef, solve_mass, solve_damping, forcing, weights, u
         )
-    if key[0] == 1.0 and _same_bits(key, x, v, a, weights):
+    if key[0] == 1.0 and _same_bits(key, coef, x, v, a, weights):
         return kept_x, kept_p
     x_free, p = _diagonal_free_response(
         x, v, a, coef, solve_mass, solve_damping, forcing, weights, u
     )
-    n = x.shape[0]
-    key[1 : 1 + n] = x
-    key[1 + n : 1 + 2 * n] = v
-    key[1 + 2 * n : 1 + 3 * n] = a
-    key[1 + 3 * n :] = weights
+    n, c = x.shape[0], 1 + coef.shape[0]
+    key[1:c] = coef
+    key[c : c + n] = x
+    key[c + n : c + 2 * n] = v
+    key[c + 2 * n : c + 3 * n] = a
+    key[c + 3 * n :] = weights
     key[0] = 1.0
     kept_x[:] = x_free
     kept_p[:, :] = p
@@ -459,7 +462,8 @@ class CondensedNewmark:
         if self._kept is None:
             n, m = self._u.shape
             k = self._forcing_vectors.shape[1]
-            self._kept = (np.zeros(1 + 3 * n + k), np.zeros(n), np.zeros((4, m)))
+            key = np.zeros(1 + self._coef.size + 3 * n + k)
+            self._kept = (key, np.zeros(n), np.zeros((4, m)))
         return self._kept
 
     def forcing_weights(self, t: float) -> np.ndarray:
