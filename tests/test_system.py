@@ -361,19 +361,27 @@ def test_paper_file_with_finite_films_runs_todays_finite_numbers(tmp_path):
     assert mine["eps_max"] == pytest.approx(today["eps_max"], rel=1e-9)
 
 
+def _started_stepper(model, bearings, **settings):
+    """A SystemStepper of ``model`` with ``settings`` (its attributes), started on
+    ``bearings``."""
+    from cosim.physics.system.model import SystemStepper
+
+    stepper = SystemStepper(model)
+    for name, value in settings.items():
+        setattr(stepper, name, value)
+    stepper.start(bearings)
+    return stepper
+
+
 @pytest.mark.parametrize("path", [EXAMPLE, PAPER], ids=["double_reduction", "paper"])
 def test_compiled_step_gives_the_force_callbacks_numbers(path):
     """The compiled system step (M meshes, short + finite + spring bearings) against
     CondensedNewmark.step around the Python force callback: the same kernels, bit for bit."""
-    from cosim.physics.system.model import SystemStepper
-
     model = SystemModel(load_system(path))
     bearings = model.nonlinear_bearings
     runs = []
     for kernel in (False, True):
-        stepper = SystemStepper(model)
-        stepper.use_kernel = kernel
-        stepper.start(bearings)
+        stepper = _started_stepper(model, bearings, use_kernel=kernel)
         rows = []
         for _ in range(48):
             out = stepper.step(bearings)
@@ -448,15 +456,11 @@ def test_a_system_restep_keeps_nothing_stale_across_step_sizes_and_speeds():
     state: the step, the step at a driven speed (its own forcing weights), a half step
     (another integrator) and the step again. With the free response kept, every try
     gives bit for bit what a stepper that keeps nothing gives."""
-    from cosim.physics.system.model import SystemStepper
-
     model = SystemModel(load_system(EXAMPLE))
     bearings = model.nonlinear_bearings
     runs = []
     for keep in (True, False):
-        stepper = SystemStepper(model)
-        stepper.keep_free_response = keep
-        stepper.start(bearings)
+        stepper = _started_stepper(model, bearings, keep_free_response=keep)
         dt, speed = stepper.dt, stepper.drive.speed0
         rows = []
         for _ in range(4):
