@@ -55,6 +55,15 @@ from cosim.monolithic import system_run_layout
 from cosim.physics.structure import affine_arrays, affine_forces_at
 
 
+def _rows_of(indices: list[int]) -> slice | np.ndarray:
+    """The rows ``indices`` of an array as a slice when they are a run (indexing then
+    gives a view), else as an index array."""
+    first, n = (indices or [0])[0], len(indices)
+    if indices == list(range(first, first + n)):
+        return slice(first, first + n)
+    return np.array(indices, np.intp)
+
+
 class SystemFMUStructure(StructureComponent):
     """The SystemStructure FMU as a master component (the film bearings' interface).
 
@@ -66,10 +75,7 @@ class SystemFMUStructure(StructureComponent):
         names = [b.name for b in system.bearings]
         self.film = film_bearings(system)
         self.n_bearings, self.n_meshes = len(names), len(system.meshes)
-        # the film bearings' rows of the motion block: a slice when they are a run
-        first, nf = (self.film or [0])[0], len(self.film)
-        run = self.film == list(range(first, first + nf))
-        self._film_rows = slice(first, first + nf) if run else np.array(self.film, int)
+        self._film_rows = _rows_of(self.film)  # (the film bearings' rows of the motion)
         width = len(BEARING_INPUT_FIELDS)
         inputs = np.zeros((len(self.film), width))
         fields = [f for f, _, _ in BEARING_INPUT_FIELDS]
@@ -381,10 +387,8 @@ class SystemSetup:
             np.full((n, 2), -0.0), self.k_spring, self.c_spring, zeros, zeros
         )
         self._spring_rows = np.array(self.springs, dtype=np.int64)
-        first, nf = (self.film or [0])[0], len(self.film)
-        run = self.film == list(range(first, first + nf))
-        self._film_rows = slice(first, first + nf) if run else np.array(self.film, np.intp)
-        self._forces = np.zeros((nf + n, 2))
+        self._film_rows = _rows_of(self.film)
+        self._forces = np.zeros((len(self.film) + n, 2))
 
     def bearing_forces(self, motion: np.ndarray, film_forces: np.ndarray) -> np.ndarray:
         """Every bearing's force (N, 2) N as results.csv has it: the film bearings'
