@@ -127,19 +127,30 @@ def _process(command: list[str]) -> tuple[float, float]:
     return cpu, wall
 
 
+def _count(text: str) -> int:
+    """An argparse type: a whole number >= 1 (a run count or a number of periods)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 1")
+    return value
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--periods", type=int, default=256, help="mesh periods for newton")
+    parser.add_argument("--periods", type=_count, default=256, help="mesh periods for newton")
     parser.add_argument(
-        "--fixed-point-periods", type=int, default=32, help="mesh periods for aitken / iqn-ils"
+        "--fixed-point-periods", type=_count, default=32, help="mesh periods for aitken / iqn-ils"
     )
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=_count, default=5)
     parser.add_argument(
-        "--ratio-repeats", type=int, default=7,
+        "--ratio-repeats", type=_count, default=7,
         help="interleaved FMU / monolithic run pairs for the per-step ratios",
     )  # fmt: skip
     parser.add_argument(
-        "--process-pairs", type=int, default=3,
+        "--process-pairs", type=_count, default=3,
         help="paired whole-process runs for the FMU / monolithic ratios",
     )  # fmt: skip
     parser.add_argument(
